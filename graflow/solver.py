@@ -135,7 +135,8 @@ def run(scene, progress: ProgressCallback | None = None,
                 grid.wall_offset_left, grid.wall_offset_right, grid.r_e, grid.inv_r_c,
                 grid.hoop, grid.u_wall, grid.ng, grid.left, grid.right, grid.dx, num.limiter_theta,
                 num.courant, num.h_min, num.gravity, path.law, *path.params,
-                path.static_faces, t, float(t_out), min(chunk, num.max_steps - steps),
+                path.static_faces, stepper.STAGES[num.time_integrator],
+                num.max_step_halvings, t, float(t_out), min(chunk, num.max_steps - steps),
                 gauges.idx, gauges.wgt, gauges.times, gauges.next, gauges.h, gauges.u,
                 *gauges.scratch, bad)
             steps += k

@@ -2,7 +2,7 @@
 
 The paper runs at Cr = 0.01 "to satisfy the constraints of the source terms"; graflow
 integrates drag exactly and friction implicitly (L-stable), so the step is limited by the
-waves alone. For each case this runs the default resolution N at Cr = 0.01, 0.4 and 0.8, and
+waves alone. For each case this runs the default resolution N at Cr = 0.01, 0.4, 0.8 and 0.9, and
 N/2 at Cr = 0.4 (the discretisation-error yardstick), and reports the final front position,
 the L1 difference of the final thickness profile against Cr = 0.01, and the step counts.
 Writes ``workflows/results/courant_study.json``.
@@ -44,7 +44,8 @@ def study(name: str, run_name: str) -> dict:
     out = {"case": name, "run": run_name, "cells": base.cells, "runs": {}}
     ref = None
     for label, cells, cr in (("cr0.01", base.cells, 0.01), ("cr0.4", base.cells, 0.4),
-                             ("cr0.8", base.cells, 0.8), ("half_cr0.4", base.cells // 2, 0.4)):
+                             ("cr0.8", base.cells, 0.8), ("cr0.9", base.cells, 0.9),
+                             ("half_cr0.4", base.cells // 2, 0.4)):
         case = REGISTRY[name](cells=cells)
         t0 = time.perf_counter()
         r = run(_scene(case, run_name, cr))

@@ -26,7 +26,7 @@ from graflow.physics.mixture import basal_particle_pressure
 
 OK, NEGATIVE_THICKNESS, NAN_THICKNESS, NAN_MOMENTUM = 0, 1, 2, 3
 ROWS = 8
-from graflow.numerics.stepper import MAX_HALVINGS, POSITIVITY_CFL  # noqa: E402
+from graflow.numerics.stepper import POSITIVITY_CFL  # noqa: E402
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -180,11 +180,60 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, o
 
 
 @njit(cache=True, error_model="numpy")
+def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c, geo, off_l,
+            off_r, ng, left, right, dx, theta, courant, p, t, t_end, stages, max_halvings, a,
+            dt, bad):
+    """The Runge–Kutta stages of one step from U, whose fluxes are in H, R (as
+    :func:`graflow.numerics.stepper._stages`); returns ``(code, dt, out)``, the result in U1
+    when ``out`` is 1, in U2 when it is 2."""
+    code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
+                        theta, p, ng, U1, kf, e, bad)
+    halvings = 0
+    while code == NEGATIVE_THICKNESS and halvings < max_halvings:
+        halvings += 1  # as graflow.numerics.stepper: the same fluxes over Δt/2
+        dt *= 0.5
+        code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
+                            theta, p, ng, U1, kf, e, bad)
+    if code != OK or stages == 1:
+        bad[1] = 1
+        return code, dt, 1
+    a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, off_r)
+    retries = 0
+    while a2 * dt > POSITIVITY_CFL * dx and a2 > a and retries < 8:
+        retries += 1
+        # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
+        # per Euler stage) would be lost; redo the step with the second stage's speed
+        a = a2
+        dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
+        _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, off_r)
+        code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
+                            theta, p, ng, U1, kf, e, bad)
+        if code != OK:
+            bad[1] = 1
+            return code, dt, 1
+        a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l,
+                    off_r)
+    b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
+    code = update_stack(U1, U, b0, b1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta,
+                        p, ng, U2, kf, e, bad)
+    if code != OK or stages == 2:
+        bad[1] = 2
+        return code, dt, 2
+    _stage(U2, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, off_r)
+    code = update_stack(U2, U, 1.0 / 3.0, 2.0 / 3.0, dt, dx, H, UL, UR, R, gs_c, gc_c,
+                        kappa_c, geo, theta, p, ng, U1, kf, e, bad)
+    bad[1] = 1
+    return code, dt, 1
+
+
+@njit(cache=True, error_model="numpy")
 def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c,
-                  geo, off_l, off_r, ng, left, right, dx, theta, courant, p, t, t_end, max_steps,
-                  g_idx, g_wgt, g_times, g_next, g_out, gs0, gs1, bad):
+                  geo, off_l, off_r, ng, left, right, dx, theta, courant, p, stages,
+                  max_halvings, t, t_end, max_steps, g_idx, g_wgt, g_times, g_next, g_out, gs0, gs1, bad):
     """Advance the stacked state U in place from t towards t_end by at most max_steps steps
-    (as :func:`graflow.numerics.stepper.advance`); gauges sample the 8 rows."""
+    of the ``stages``-stage SSP Runge–Kutta method (as
+    :func:`graflow.numerics.stepper.advance`, whole-step halving included); gauges sample
+    the 8 rows."""
     n = U.shape[1] - 2 * ng
     steps = 0
     code = OK
@@ -202,44 +251,30 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
             dt = min(dt, courant * dx / a)
             if t + dt > t_end - 1e-12 * dt:
                 dt = t_end - t
-        code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
-                            theta, p, ng, U1, kf, e, bad)
+        code, dt, out = _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e,
+                                kappa_c, geo, off_l, off_r, ng, left, right, dx, theta,
+                                courant, p, t, t_end, stages, max_halvings, a, dt,
+                                bad)
         halvings = 0
-        while code == NEGATIVE_THICKNESS and halvings < MAX_HALVINGS:
-            halvings += 1  # as graflow.numerics.stepper.advance: the same fluxes over Δt/2
+        while code == NEGATIVE_THICKNESS and halvings < max_halvings:
+            halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
-            code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c,
-                                geo, theta, p, ng, U1, kf, e, bad)
-        if code != OK:
-            bad[1] = 1
-            break
-        a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l,
-                    off_r)
-        retries = 0
-        while a2 * dt > POSITIVITY_CFL * dx and a2 > a and retries < 8:
-            retries += 1
-            # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
-            # per Euler stage) would be lost; redo the step with the second stage's speed
-            a = a2
-            dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
-            _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, off_r)
-            code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c,
-                                geo, theta, p, ng, U1, kf, e, bad)
-            if code != OK:
-                bad[1] = 1
-                break
-            a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l,
-                        off_r)
+            a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l,
+                       off_r)
+            code, dt, out = _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c,
+                                    gc_e, kappa_c, geo, off_l, off_r, ng, left, right, dx,
+                                    theta, courant, p, t, t_end, stages, max_halvings, a, dt,
+                                bad)
         if code != OK:
             break
-        code = update_stack(U1, U, 0.5, 0.5, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
-                            theta, p, ng, U2, kf, e, bad)
-        if code != OK:
-            bad[1] = 2
-            break
-        for r in range(ROWS):
-            for j in range(ng, ng + n):
-                U[r, j] = U2[r, j]
+        if out == 1:
+            for r in range(ROWS):
+                for j in range(ng, ng + n):
+                    U[r, j] = U1[r, j]
+        else:
+            for r in range(ROWS):
+                for j in range(ng, ng + n):
+                    U[r, j] = U2[r, j]
         t_new = t + dt if dt < t_end - t else t_end
         steps += 1
         if n_g > 0 and g_next < n_g:

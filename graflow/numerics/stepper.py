@@ -1,11 +1,13 @@
-"""SSP-RK2 time stepping of one layer, friction split per stage (paper Eq. 105).
+"""SSP Runge–Kutta time stepping of one layer, friction split per stage (paper Eq. 105).
 
 Each Runge–Kutta stage is a forward-Euler step of the hyperbolic part and gravity, combined
-with the SSP-RK2 (Heun) weights, followed by the implicit friction step of
-:mod:`graflow.physics.friction` on the combined value (over Δt after stage 1, Δt/2 after
-stage 2; for friction alone this is backward Euler, L-stable). Gauge stations are sampled by linear interpolation in space between
-cell centres and in time between the two states around each sampling instant, so sampling
-never changes the time steps.
+with the SSP weights of the chosen integrator (forward Euler; SSP-RK2 = Heun; SSP-RK3 of
+Shu & Osher 1988), followed by the implicit friction step of :mod:`graflow.physics.friction`
+on the combined value over (its weight)·Δt: Δt after stage 1, Δt/2 after the second stage
+of SSP-RK2; Δt/4 and 2Δt/3 after the second and third of SSP-RK3. For friction alone every
+stage is a backward-Euler step, so the whole step is L-stable. Gauge stations are sampled by
+linear interpolation in space between cell centres and in time between the two states around
+each sampling instant, so sampling never changes the time steps.
 """
 
 import math
@@ -22,7 +24,7 @@ NO_FRICTION, MANNING, COULOMB, MU_I = 0, 1, 2, 3
 # failure codes returned by the kernels
 OK, NEGATIVE_THICKNESS, NAN_THICKNESS, NAN_MOMENTUM = 0, 1, 2, 3
 POSITIVITY_CFL = 0.5  # Kurganov & Petrova (2007): a forward-Euler stage keeps h >= 0
-MAX_HALVINGS = 4  # a first stage that goes negative is redone with Δt/2, at most 4 times
+STAGES = {"forward_euler": 1, "ssp_rk2": 2, "ssp_rk3": 3}  # numerics.time_integrator
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -110,16 +112,79 @@ def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left
 
 
 @njit(cache=True, error_model="numpy")
+def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c, gc_e,
+            kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, ng, left, right, dx, theta,
+            courant, h_min, g, law, p0, p1, p2, p3, p4, static_faces, t, t_end, stages,
+            max_halvings, a, dt, bad):
+    """The Runge–Kutta stages of one step from (h, q), whose fluxes are in Hh, Hq.
+
+    ``stages`` = 1 (forward Euler), 2 (SSP-RK2, Heun) or 3 (SSP-RK3, Shu & Osher 1988).
+    Returns ``(code, dt, out)``: the result is in (h1, q1) when ``out`` is 1, in (h2, q2)
+    when it is 2; ``dt`` is the step taken (a first stage that goes negative is redone with
+    the same fluxes over Δt/2, at most max_halvings times; a step whose later stages are
+    faster than its first is shortened to the later speed, see the module notes)."""
+    code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
+                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1, kf, bad)
+    halvings = 0
+    while code == NEGATIVE_THICKNESS and halvings < max_halvings:
+        # a Courant number above 1/2 can empty a cell beyond what it holds: the same
+        # fluxes over half the step (positivity needs Cr <= 1/2 per Euler stage)
+        halvings += 1
+        dt *= 0.5
+        code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
+                      inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1,
+                      kf, bad)
+    if code != OK or stages == 1:
+        bad[1] = 1
+        return code, dt, 1
+    a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left,
+                    right, theta, h_min, static_faces)
+    retries = 0
+    while a2 * dt > POSITIVITY_CFL * dx and a2 > a and retries < 8:
+        retries += 1
+        # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
+        # per Euler stage) would be lost; redo the step with the second stage's speed
+        a = a2
+        dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
+        _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left, right,
+                   theta, h_min, static_faces)
+        code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
+                      inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1,
+                      kf, bad)
+        if code != OK:
+            bad[1] = 1
+            return code, dt, 1
+        a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng,
+                        left, right, theta, h_min, static_faces)
+    b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
+    code = update(h1, q1, h, q, b0, b1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
+                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h2, q2, kf, bad)
+    if code != OK or stages == 2:
+        bad[1] = 2
+        return code, dt, 2
+    _fluxes_of(h2, q2, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left, right,
+               theta, h_min, static_faces)
+    code = update(h2, q2, h, q, 1.0 / 3.0, 2.0 / 3.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c,
+                  r_e, inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1,
+                  kf, bad)
+    bad[1] = 1
+    return code, dt, 1
+
+
+@njit(cache=True, error_model="numpy")
 def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
             gs_c, gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, ng, left,
             right, dx, theta, courant,
-            h_min, g, law, p0, p1, p2, p3, p4, static_faces, t, t_end, max_steps,
+            h_min, g, law, p0, p1, p2, p3, p4, static_faces, stages, max_halvings, t, t_end,
+            max_steps,
             g_idx, g_wgt, g_times, g_next, g_h, g_u, gh0, gu0, gh1, gu1, bad):
-    """Advance (h, q) in place from ``t`` towards ``t_end`` by at most ``max_steps`` steps.
+    """Advance (h, q) in place from ``t`` towards ``t_end`` by at most ``max_steps`` steps
+    of the ``stages``-stage SSP Runge–Kutta method (1, 2 or 3).
 
     Returns ``(t, steps, code, g_next)``; on failure ``h, q`` keep the last good state, ``t``
-    is its time, ``bad[0]`` the offending cell and ``bad[1]`` the stage (1: values in h1, q1;
-    2: in h2, q2).
+    is its time, ``bad[0]`` the offending cell and ``bad[1]`` the buffer holding its values
+    (1: h1, q1; 2: h2, q2). A step one of whose stages goes negative is redone whole with
+    Δt/2, at most max_halvings times, before the run stops.
     """
     n = h.shape[0] - 2 * ng
     steps = 0
@@ -141,50 +206,32 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
             dt = min(dt, courant * dx / a)
             if t + dt > t_end - 1e-12 * dt:
                 dt = t_end - t
-        code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
-                      hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1, kf, bad)
+        code, dt, out = _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c,
+                                gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall,
+                                ng, left, right, dx, theta, courant, h_min, g, law, p0, p1, p2,
+                                p3, p4, static_faces, t, t_end, stages, max_halvings, a, dt,
+                                bad)
         halvings = 0
-        while code == NEGATIVE_THICKNESS and halvings < MAX_HALVINGS:
-            # a Courant number above 1/2 can empty a cell beyond what it holds: the same
-            # fluxes over half the step (positivity needs Cr <= 1/2 per Euler stage)
-            halvings += 1
+        while code == NEGATIVE_THICKNESS and halvings < max_halvings:
+            halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
-            code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                          inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1,
-                          kf, bad)
-        if code != OK:
-            bad[1] = 1
-            break
-        a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left,
-                        right, theta, h_min, static_faces)
-        retries = 0
-        while a2 * dt > POSITIVITY_CFL * dx and a2 > a and retries < 8:
-            retries += 1
-            # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
-            # per Euler stage) would be lost; redo the step with the second stage's speed
-            a = a2
-            dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
-            _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left, right,
-                       theta, h_min, static_faces)
-            code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                          inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1,
-                          kf, bad)
-            if code != OK:
-                bad[1] = 1
-                break
-            a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng,
-                            left, right, theta, h_min, static_faces)
+            a = _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left,
+                           right, theta, h_min, static_faces)
+            code, dt, out = _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
+                                    gs_c, gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c,
+                                    hoop, u_wall, ng, left, right, dx, theta, courant, h_min,
+                                    g, law, p0, p1, p2, p3, p4, static_faces, t, t_end,
+                                    stages, max_halvings, a, dt, bad)
         if code != OK:
             break
-        code = update(h1, q1, h, q, 0.5, 0.5, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                      inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h2, q2, kf,
-                      bad)
-        if code != OK:
-            bad[1] = 2
-            break
-        for j in range(ng, ng + n):
-            h[j] = h2[j]
-            q[j] = q2[j]
+        if out == 1:
+            for j in range(ng, ng + n):
+                h[j] = h1[j]
+                q[j] = q1[j]
+        else:
+            for j in range(ng, ng + n):
+                h[j] = h2[j]
+                q[j] = q2[j]
         t_new = t + dt if dt < t_end - t else t_end
         steps += 1
         if g_next < n_g and g_times[g_next] <= t_new:

@@ -53,8 +53,19 @@ class Numerics(SchemaModel):
         description="explicit output times, in s, sorted, within [0, end_time] (exclusive with output_interval)",
         units="s",
     )
-    time_integrator: Literal["ssp_rk2"] = quantity(
-        "ssp_rk2", description="time integrator: 'ssp_rk2' (Heun / SSP Runge–Kutta 2)", units=NO_UNITS
+    time_integrator: Literal["ssp_rk2", "ssp_rk3", "forward_euler"] = quantity(
+        "ssp_rk2",
+        description="time integrator: 'ssp_rk2' (Heun / SSP Runge–Kutta 2), 'ssp_rk3' (Shu–Osher "
+        "SSP Runge–Kutta 3) or 'forward_euler' (first order)",
+        units=NO_UNITS,
+    )
+    max_step_halvings: int = quantity(
+        4,
+        description="how many times a time step one of whose stages gives a negative thickness "
+        "is redone with half the step before the run stops, in [0, 8]",
+        units="1",
+        ge=0,
+        le=8,
     )
     max_steps: int = quantity(1_000_000_000, description="maximum number of time steps, >= 1", units="1", ge=1)
 

@@ -54,7 +54,8 @@ def test_failing_run_exits_3_and_keeps_good_states(tmp_path):
         "thickness": {"shapes": [{"kind": "box", "start": -0.2, "end": 0.2, "value": 0.05}]},
         "velocity": {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": -4.0},
                                 {"kind": "box", "start": 0, "end": 1, "value": 4.0}]}}
-    scene["numerics"].update(courant=1.0, limiter_theta=2.0, output_interval=0.002)
+    scene["numerics"].update(courant=1.0, limiter_theta=2.0, output_interval=0.002,
+                             max_step_halvings=0)
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(scene))
     out = tmp_path / "bad.nc"

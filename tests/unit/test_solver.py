@@ -53,7 +53,8 @@ def test_two_media_scene_takes_the_two_phase_path():
 def test_blow_up_stops_with_diagnostic_and_keeps_last_good_state():
     # Courant 1 with the least diffusive limiter on a layer torn apart by opposite velocities
     # (a dry zone opens at x = 0) violates the positivity condition of a forward-Euler stage
-    # (Cr <= 1/2): a negative thickness appears after a few steps
+    # (Cr <= 1/2): with the step-halving retry switched off (max_step_halvings = 0) a
+    # negative thickness appears after a few steps and the run must stop
     scene = parse_scene({
         "domain": {"origin": -1.0, "length": 2.0, "cells": 200, "left": "outflow",
                    "right": "outflow"},
@@ -64,7 +65,7 @@ def test_blow_up_stops_with_diagnostic_and_keeps_last_good_state():
             "velocity": {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": -4.0},
                                     {"kind": "box", "start": 0, "end": 1, "value": 4.0}]}}},
         "numerics": {"end_time": 0.15, "output_interval": 0.002, "courant": 1.0,
-                     "limiter_theta": 2.0}})
+                     "limiter_theta": 2.0, "max_step_halvings": 0}})
     r = run(scene)
     assert r.status == "failed"
     f = r.failure
@@ -131,3 +132,28 @@ def test_two_phase_gauges_follow_the_fields():
         j = int(round(t / 0.01))
         expected = np.interp(0.123, r.x, r.fields["mixture_layer_thickness"][k])
         np.testing.assert_allclose(series[0, j], expected, rtol=1e-12, atol=1e-15)
+
+
+def test_step_halving_carries_courant_one_through_a_torn_layer():
+    # the scene above with the default retry (a step with a negative stage is redone with
+    # half the step, up to 4 times): it completes, stays non-negative and, between walls,
+    # conserves mass to round-off, with each of the three integrators
+    data = {
+        "domain": {"origin": -1.0, "length": 2.0, "cells": 200, "left": "wall",
+                   "right": "wall"},
+        "fluid": {},
+        "initial": {"fluid_layer": {
+            "thickness": {"shapes": [{"kind": "box", "start": -0.2, "end": 0.2,
+                                      "value": 0.05}]},
+            "velocity": {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": -4.0},
+                                    {"kind": "box", "start": 0, "end": 1, "value": 4.0}]}}},
+        "numerics": {"end_time": 0.1, "output_interval": 0.05, "courant": 1.0,
+                     "limiter_theta": 2.0}}
+    for integrator in ("forward_euler", "ssp_rk2", "ssp_rk3"):
+        data["numerics"]["time_integrator"] = integrator
+        r = run(parse_scene(data))
+        assert r.status == "completed", integrator
+        h = r.fields["fluid_layer_thickness"]
+        assert np.isfinite(h).all() and h.min() >= 0.0
+        mass = h.sum(axis=1) * (2.0 / 200)
+        np.testing.assert_allclose(mass, mass[0], rtol=1e-12)
