@@ -1,5 +1,6 @@
 """The ``graflow`` command line: run a scene, plot a run, print the schema and variables,
-run validation experiments into a campaign directory (``graflow experiment``).
+run validation experiments into a campaign directory (``graflow experiment``), measure the
+speed–accuracy trade of a case (``graflow tradeoff``).
 
 Exit codes: 0 success, 2 bad input (scene, paths, unreadable file), 3 failed run (the
 output file is still written, up to the last good state).
@@ -272,6 +273,100 @@ def experiment(
         raise typer.Exit(EXIT_RUN_FAILED)
     if not quiet:
         typer.echo(f"wrote {directory} (report: {directory / 'report.md'})")
+
+
+def _floats(text: str | None, name: str, kind=float) -> tuple | None:
+    if text is None:
+        return None
+    try:
+        return tuple(kind(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise _error(f"{name}: {text!r} is not a comma-separated list of "
+                     f"{'integers' if kind is int else 'numbers'}", EXIT_BAD_INPUT) from None
+
+
+@app.command()
+def tradeoff(
+    target: Annotated[str, typer.Argument(
+        help="An experiment case (graflow experiment --list) or a scene file.",
+        metavar="CASE")],
+    run: Annotated[Optional[str], typer.Option(  # noqa: UP007
+        "--run", help="Which run of the case (default: its first).")] = None,
+    out: Annotated[Optional[Path], typer.Option(  # noqa: UP007
+        "--out", "-o", help="Study directory (default: tradeoffs/CASE[-RUN]).")] = None,
+    cells: Annotated[Optional[str], typer.Option(  # noqa: UP007
+        "--cells", help="Comma-separated cell counts (default: N/4, N/2, N of the scene).")
+    ] = None,
+    courant: Annotated[str, typer.Option(
+        "--courant", help="Comma-separated Courant numbers, in (0, 1].")] = "0.2,0.4,0.8",
+    theta: Annotated[str, typer.Option(
+        "--theta", help="Comma-separated limiter θ values, in [1, 2].")] = "1.0,1.3,2.0",
+    integrator: Annotated[str, typer.Option(
+        "--integrator", help="Comma-separated time integrators: forward_euler, ssp_rk2, "
+                             "ssp_rk3.")] = "forward_euler,ssp_rk2,ssp_rk3",
+    reference_cells: Annotated[Optional[int], typer.Option(  # noqa: UP007
+        "--reference-cells", help="Cells of the reference run (default: 4 × the finest).")
+    ] = None,
+    reference_courant: Annotated[float, typer.Option(
+        "--reference-courant", help="Courant number of the reference run.")] = 0.2,
+    reference_integrator: Annotated[str, typer.Option(
+        "--reference-integrator", help="Time integrator of the reference run.")] = "ssp_rk3",
+    metric: Annotated[str, typer.Option(
+        "--metric", help="Error of the plot and the recommendation: profile_rms, "
+                         "profile_max, front_rms, runout, gauge_rms.")] = "profile_rms",
+    target_error: Annotated[Optional[float], typer.Option(  # noqa: UP007
+        "--target-error", help="Recommend the cheapest setting whose error (m) is at most "
+                               "this.")] = None,
+    repeat: Annotated[int, typer.Option(
+        "--repeat", help="Time each run as the best of this many.")] = 1,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress output.")] = False,
+) -> None:
+    """Measure the speed–accuracy trade of a case over cells × Courant × θ × integrator."""
+    from pydantic import ValidationError
+
+    from graflow import tradeoff as study
+
+    knobs = {"courant": _floats(courant, "--courant"),
+             "limiter_theta": _floats(theta, "--theta"),
+             "time_integrator": tuple(v.strip() for v in integrator.split(",") if v.strip())}
+    if cells is not None:
+        knobs["cells"] = _floats(cells, "--cells", int)
+    try:
+        label, scene = study.resolve_target(target, run)
+        knobs.setdefault("cells", study.grid.default_cells(scene.domain.cells))
+        grid = study.TradeoffGrid(**knobs)
+    except study.TradeoffInputError as exc:
+        raise _error(str(exc), EXIT_BAD_INPUT) from None
+    except ValidationError as exc:
+        problems = "; ".join(
+            f"{study.grid.OPTIONS.get(str(e['loc'][0]), e['loc'][0])}: {e['msg']}"
+            + ("" if "allowed" in e["msg"] else f" (got {e['input']!r})")
+            for e in exc.errors())
+        raise _error(problems.replace("Value error, ", ""), EXIT_BAD_INPUT) from None
+    directory = out if out is not None else Path("tradeoffs") / label.replace("/", "-")
+
+    def progress(text: str, done: int, total: int) -> None:
+        if not quiet:
+            typer.echo(f"[{done}/{total}] {text}", err=True)
+
+    try:
+        summary = study.run_tradeoff(
+            target, directory, grid, run=run, reference_cells=reference_cells,
+            reference_courant=reference_courant, reference_integrator=reference_integrator,
+            metric=metric, target_error=target_error, repeat=repeat, progress=progress)
+    except study.TradeoffInputError as exc:
+        raise _error(str(exc), EXIT_BAD_INPUT) from None
+    except RuntimeError as exc:
+        raise _error(str(exc), EXIT_RUN_FAILED) from None
+    rec = summary["recommendation"]
+    if target_error is not None:
+        if rec is None:
+            typer.echo(f"no setting meets {target_error:g} m ({metric}); the most accurate "
+                       f"reaches {summary['best_error_m']:.3g} m: add finer grids")
+        else:
+            typer.echo("recommended: " + ", ".join(f"{k}={rec[k]}" for k in study.grid.KNOBS)
+                       + f" ({metric} {rec['error_m']:.3g} m, {rec['wall_time_s']:.3g} s)")
+    typer.echo(f"wrote {directory} (report: {directory / 'report.md'})")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -31,7 +31,8 @@ fixtures = _load_io_fixtures()
 runner = CliRunner()
 
 
-@pytest.mark.parametrize("command", [[], ["run"], ["plot"], ["schema"], ["variables"]])
+@pytest.mark.parametrize("command", [[], ["run"], ["plot"], ["schema"], ["variables"],
+                                     ["experiment"], ["tradeoff"]])
 def test_help(command):
     res = runner.invoke(app, [*command, "--help"])
     assert res.exit_code == 0, res.output

@@ -1,0 +1,212 @@
+"""Work–precision studies: ``graflow tradeoff CASE`` (:func:`run_tradeoff`).
+
+A study runs one scene (an experiment case's run or a scene file) over a grid of cells ×
+Courant number × limiter θ × time integrator (:class:`TradeoffGrid`), measures each run's
+wall time and its errors against a converged reference (a much finer run, written once to
+``reference.nc`` and reused by later studies in the same directory when its configuration is
+the same), and writes, atomically::
+
+    out_dir/tradeoff.nc         one dimension per knob: wall time, steps, status, every error
+    out_dir/tradeoff.json       the same, one record per run, plus the summary
+    out_dir/work_precision.png  error against wall time, the Pareto front marked
+    out_dir/report.md           reference, recommendation, Pareto front
+    out_dir/reference.nc        the reference run (graflow's NetCDF)
+
+Everything is validated before the first file is written (:class:`TradeoffInputError`).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from graflow.tradeoff.errors import METRICS, errors
+from graflow.tradeoff.grid import KNOBS, TradeoffGrid, default_cells, variant
+from graflow.tradeoff.pareto import cheapest_meeting, pareto_mask
+
+__all__ = ["METRICS", "TradeoffGrid", "TradeoffInputError", "resolve_target", "run_tradeoff"]
+
+Progress = Callable[[str, int, int], None]  # (label, done, total)
+
+
+class TradeoffInputError(ValueError):
+    """A study that cannot start: unknown case or run, bad knob values, bad metric."""
+
+
+def resolve_target(target: str, run: str | None = None):
+    """``(label, scene)`` of an experiment case (``run``: which of its runs; default the
+    first) or a scene file."""
+    from graflow.schemas import SceneError, load_scene
+
+    path = Path(target)
+    if path.suffix.lower() in (".yaml", ".yml", ".toml", ".json") or path.is_file():
+        if run is not None:
+            raise TradeoffInputError(f"run: {run!r} given for the scene file {target!r}, "
+                                     "which has one run")
+        try:
+            return path.stem, load_scene(path)
+        except (SceneError, OSError) as exc:
+            raise TradeoffInputError(str(exc)) from None
+    from graflow.campaign import cases
+
+    try:
+        exp = cases.load_experiments()
+        if target in exp.ALIASES:
+            raise TradeoffInputError(
+                f"CASE: {target!r} names several cases ({', '.join(exp.ALIASES[target])}); "
+                "a study takes one")
+        if target not in exp.REGISTRY:
+            raise TradeoffInputError(f"CASE: {target!r} is neither a scene file nor an "
+                                     f"experiment; known: {', '.join(sorted(exp.REGISTRY))}")
+        built = cases.build_case(target, None, exp)
+    except cases.CampaignInputError as exc:
+        raise TradeoffInputError(str(exc)) from None
+    runs = list(built.scenes)
+    name = runs[0] if run is None else run
+    if name not in built.scenes:
+        raise TradeoffInputError(f"run: {name!r} is not a run of {target}; its runs: "
+                                 f"{', '.join(runs)}")
+    return f"{target}/{name}", built.scenes[name]
+
+
+def _datasets(result):
+    from graflow.io import to_datasets
+
+    return to_datasets(result)
+
+
+def _reference(scene, path: Path, progress: Progress | None):
+    """The reference run's datasets: read from ``path`` when it holds this exact scene,
+    else run and written there. Returns ``(datasets, reused)``."""
+    from graflow.io import open_run, write_netcdf
+    from graflow.solver import run
+
+    if path.is_file():
+        main, gauges = open_run(path)
+        if main.attrs.get("graflow_scene") == scene.to_json() and \
+                main.attrs.get("graflow_status") == "completed":
+            return (main, gauges), True
+    if progress:
+        progress("reference", 0, 1)
+    result = run(scene)
+    if result.status != "completed":
+        raise RuntimeError(f"the reference run failed: {result.failure.message}")
+    main, gauges = _datasets(result)
+    write_netcdf(path, main, gauges)
+    return (main, gauges), False
+
+
+def _estimate_reference_error(grid, table, metric, ref_cells, ref_setting) -> float | None:
+    """The reference's own error, extrapolated from the two finest grids of the setting
+    nearest the reference's at their observed order (None when it cannot be)."""
+    if len(grid.cells) < 2:
+        return None
+    pick = []
+    for k in ("courant", "limiter_theta", "time_integrator"):
+        values = list(getattr(grid, k))
+        target = ref_setting[k]
+        pick.append(values.index(target) if target in values else (
+            int(np.argmin([abs(v - target) for v in values])) if k != "time_integrator"
+            else len(values) - 1))
+    e1, e2 = (table[metric][(i, *pick)] for i in (-2, -1))
+    n1, n2 = grid.cells[-2], grid.cells[-1]
+    if not (np.isfinite(e1) and np.isfinite(e2)) or e2 <= 0 or e1 <= e2:
+        return None
+    order = np.log(e1 / e2) / np.log(n2 / n1)
+    return float(e2 * (n2 / ref_cells) ** order)
+
+
+def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = None,
+                 run: str | None = None, reference_cells: int | None = None,
+                 reference_courant: float = 0.2, reference_integrator: str = "ssp_rk3",
+                 metric: str = "profile_rms", target_error: float | None = None,
+                 repeat: int = 1, progress: Progress | None = None) -> dict:
+    """Run the study into ``out_dir`` and return its summary (also in tradeoff.json)."""
+    from graflow.campaign.files import write_json, write_text
+    from graflow.campaign.provenance import environment
+    from graflow.schemas import SceneError
+    from graflow.solver import run as solve
+    from graflow.tradeoff import output
+
+    if metric not in METRICS:
+        raise TradeoffInputError(f"metric: {metric!r} is not one of {', '.join(METRICS)}")
+    if target_error is not None and not target_error > 0:
+        raise TradeoffInputError(f"target_error: must be > 0 m (got {target_error})")
+    if repeat < 1:
+        raise TradeoffInputError(f"repeat: must be >= 1 (got {repeat})")
+    label, base = resolve_target(target, run)
+    grid = grid or TradeoffGrid(cells=default_cells(base.domain.cells))
+    ref_cells = reference_cells or 4 * max(grid.cells)
+    if ref_cells <= max(grid.cells):
+        raise TradeoffInputError(f"reference_cells: must exceed the finest grid "
+                                 f"({max(grid.cells)} cells; got {ref_cells})")
+    try:  # every scene is validated before anything is written
+        ref_setting = {"cells": ref_cells, "courant": reference_courant,
+                       "limiter_theta": base.numerics.limiter_theta,
+                       "time_integrator": reference_integrator}
+        ref_scene = variant(base, **ref_setting)
+        scenes = [(idx, s, variant(base, **s)) for idx, s in grid.combinations()]
+    except (SceneError, ValueError) as exc:
+        raise TradeoffInputError(f"a grid setting gives an invalid scene: {exc}") from None
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    reference, reused = _reference(ref_scene, out / "reference.nc", progress)
+    solve(scenes[0][2])  # numba compilation (or cache load) outside the timed runs
+    shape = grid.shape()
+    table = {k: np.full(shape, np.nan) for k in ("wall_time", *METRICS)}
+    table["steps"] = np.zeros(shape, np.int64)
+    table["status"] = np.zeros(shape, np.int8)
+    for count, (idx, setting, scene) in enumerate(scenes):
+        if progress:
+            progress(" ".join(f"{k}={v}" for k, v in setting.items()), count, len(scenes))
+        best, result = np.inf, None
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            result = solve(scene)
+            best = min(best, time.perf_counter() - t0)
+        table["wall_time"][idx], table["steps"][idx] = best, result.steps
+        if result.status == "completed":
+            table["status"][idx] = 1
+            for k, v in errors(_datasets(result), reference).items():
+                table[k][idx] = v
+    if progress:
+        progress("done", len(scenes), len(scenes))
+    err = table[metric]
+    front = pareto_mask(table["wall_time"], err).reshape(shape).astype(np.int8)
+    best_flat = cheapest_meeting(table["wall_time"], err, target_error) \
+        if target_error is not None else None
+    recommendation = None
+    if best_flat is not None:
+        idx = np.unravel_index(best_flat, shape)
+        recommendation = {k: getattr(grid, k)[i] for k, i in zip(KNOBS, idx)} | {
+            "error_m": float(err[idx]), "wall_time_s": float(table["wall_time"][idx]),
+            "steps": int(table["steps"][idx])}
+    summary = {
+        "target": label, "metric": metric, "target_error_m": target_error,
+        "recommendation": recommendation,
+        "best_error_m": float(np.nanmin(err)) if np.isfinite(err).any() else None,
+        "reference": ref_setting | {"reused": reused, "estimated_error_m":
+                                    _estimate_reference_error(grid, table, metric, ref_cells,
+                                                              ref_setting)},
+        "grid": grid.model_dump(mode="json"), "repeat": repeat,
+        "command": "graflow tradeoff " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 and
+        sys.argv[1] == "tradeoff" else f"graflow tradeoff {target}",
+        "environment": environment(),
+    }
+    attrs = {"title": f"graflow work-precision study: {label}", "graflow_target": label,
+             "graflow_metric": metric, "graflow_scene": base.to_json(),
+             "graflow_reference_scene": ref_scene.to_json(),
+             "graflow_summary": output.attrs_json({k: v for k, v in summary.items()
+                                                   if k != "environment"})}
+    ds = output.dataset(grid, table, front, attrs)
+    from graflow.io import write_netcdf
+
+    write_netcdf(out / "tradeoff.nc", ds)
+    write_json(out / "tradeoff.json", summary | {"runs": output.to_json(ds)})
+    output.plot(ds, metric, out / "work_precision.png", target_error, recommendation)
+    write_text(out / "report.md", output.report(ds, metric, summary))
+    return summary

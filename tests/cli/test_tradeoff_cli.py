@@ -1,0 +1,102 @@
+"""``graflow tradeoff`` end to end on Stoker's dam break (a small grid): every file, the
+dataset's dimensions, the reuse of the reference, the recommendation, and bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from graflow.cli import app
+from graflow.io import open_run
+
+SCENE = str(Path(__file__).resolve().parents[2] / "experiments" / "scenes" / "dam_break_wet.yaml")
+runner = CliRunner()
+ARGS = ["--cells", "50,100", "--courant", "0.4,0.8", "--theta", "1.3",
+        "--integrator", "ssp_rk2,ssp_rk3", "--reference-cells", "400", "-q"]
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tradeoff")
+    res = runner.invoke(app, ["tradeoff", SCENE, "-o", str(out), *ARGS,
+                              "--target-error", "0.02"])
+    assert res.exit_code == 0, res.output
+    return out, res.output
+
+
+def test_writes_every_file_with_one_dimension_per_knob(study):
+    out, output = study
+    for name in ("tradeoff.nc", "tradeoff.json", "work_precision.png", "report.md",
+                 "reference.nc"):
+        assert (out / name).is_file(), name
+    ds, _ = open_run(out / "tradeoff.nc")
+    assert ds["wall_time"].dims == ("cells", "courant", "limiter_theta", "time_integrator")
+    assert ds["wall_time"].shape == (2, 2, 1, 2)
+    assert list(ds["time_integrator"].values) == ["ssp_rk2", "ssp_rk3"]
+    assert (ds["run_status"] == 1).all() and (ds["wall_time"] > 0).all()
+    for name in ds.data_vars:
+        assert "long_name" in ds[name].attrs and ("units" in ds[name].attrs
+                                                  or "flag_values" in ds[name].attrs), name
+    assert ds.attrs["Conventions"] == "CF-1.11"
+    err = ds["error_profile_rms"]
+    # finer grids are more accurate against the 400-cell reference (Stoker: first order)
+    assert (err.sel(cells=100) < err.sel(cells=50)).all()
+    assert ds["on_pareto_front"].values.any()
+
+
+def test_recommends_the_cheapest_setting_meeting_the_target(study):
+    out, output = study
+    summary = json.loads((out / "tradeoff.json").read_text())
+    rec = summary["recommendation"]
+    assert rec is not None and rec["error_m"] <= 0.02
+    runs = summary["runs"]
+    meeting = [r for r in runs if r["error_profile_rms"] is not None
+               and r["error_profile_rms"] <= 0.02]
+    assert rec["wall_time_s"] == min(r["wall_time"] for r in meeting)
+    assert "recommended: cells=" in output
+    assert "Recommended" in (out / "report.md").read_text()
+
+
+def test_second_study_reuses_the_reference_and_gives_the_same_errors(study):
+    out, _ = study
+    before = (out / "reference.nc").stat().st_mtime_ns
+    first = json.loads((out / "tradeoff.json").read_text())
+    res = runner.invoke(app, ["tradeoff", SCENE, "-o", str(out), *ARGS])
+    assert res.exit_code == 0, res.output
+    second = json.loads((out / "tradeoff.json").read_text())
+    assert second["reference"]["reused"] is True
+    assert (out / "reference.nc").stat().st_mtime_ns == before
+    a = np.array([r["error_profile_rms"] for r in first["runs"]])
+    b = np.array([r["error_profile_rms"] for r in second["runs"]])
+    np.testing.assert_array_equal(a, b)  # deterministic solver, same reference
+    assert second["recommendation"] is None  # no --target-error this time
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--courant", "1.5"], ["--courant", "1.5", "(0, 1]"]),
+    (["--integrator", "rk4"], ["--integrator", "rk4"]),
+    (["--cells", "x,y"], ["--cells", "integers"]),
+    (["--metric", "foo"], ["metric", "foo", "profile_rms"]),
+    (["--target-error", "-1"], ["target_error", "-1"]),
+])
+def test_bad_input_exits_2_and_writes_nothing(tmp_path, extra, words):
+    out = tmp_path / "study"
+    res = runner.invoke(app, ["tradeoff", SCENE, "-o", str(out), *ARGS, *extra])
+    assert res.exit_code == 2, res.output
+    assert all(w in res.output for w in words), res.output
+    assert not out.exists()
+
+
+def test_unknown_case_and_alias_are_refused(tmp_path):
+    res = runner.invoke(app, ["tradeoff", "no-such-case", "-o", str(tmp_path / "a")])
+    assert res.exit_code == 2 and "no-such-case" in res.output and "he-2022-dry" in res.output
+    res = runner.invoke(app, ["tradeoff", "taylor-noonan", "-o", str(tmp_path / "b")])
+    assert res.exit_code == 2 and "several cases" in res.output
+    res = runner.invoke(app, ["tradeoff", "he-2022-dry", "--run", "nope",
+                              "-o", str(tmp_path / "c")])
+    assert res.exit_code == 2 and "nope" in res.output
+    assert not any(tmp_path.iterdir())
