@@ -14,6 +14,11 @@ the x > 0 side and avalanches back: its front (relative to the wall) is its −x
 Chosen here: the initial layer (0.4 m over 5 m, 2 m³ per metre of drum), the bed section
 (±75° from the bottom, walls beyond), Manning n = 0.01, the end time (steady state checked
 by the change of the profile over the last 10 s).
+
+Known result (docs/two-phase.md, Section 9): the slow drum is steady; the fast one keeps
+surging (1–18 cm of thickness change per 10 s at every resolution and Courant number tried)
+and its long-time partition into grain layer, free water and mixture depends on Δt at first
+order (workflows/drum_steady_state.py), so its steadiness signature fails.
 """
 
 from __future__ import annotations

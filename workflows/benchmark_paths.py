@@ -11,7 +11,9 @@ n = 0.01) and ``pure_grains``
 (Savage–Hutter, Coulomb and μ(I) dam breaks on a 30° bed); ``two_phase`` (the 8-variable
 stacked kernel) on a mixture dam break on 20°: saturated (φ^s = φ^c), under-saturated (a
 grain layer over a dense mixture) and over-saturated (water over a loose mixture). Each row
-also gives the ratio to the Manning pure-fluid path. The step count per run is fixed
+also gives the ratio to the Manning pure-fluid path. The one-medium scenes are also run
+through the full two-phase model (``two_phase (forced)`` rows, with the speed-up of the
+reduced path at equal steps: issue 5 asks for at least 3). The step count per run is fixed
 (``--steps``) by choosing the end time from a short calibration run, so every size does the
 same work per cell.
 """
@@ -31,6 +33,7 @@ import numpy as np
 from graflow._version import __version__
 from graflow.schemas import parse_scene
 from graflow.solver import run
+from graflow.two_phase import run_two_phase
 
 CASES = {
     "pure_fluid_frictionless": {
@@ -97,19 +100,24 @@ def scene_for(case: str, cells: int, end_time: float):
     return parse_scene(data)
 
 
-def measure(case: str, cells: int, steps: int, repeat: int) -> dict:
+def measure(case: str, cells: int, steps: int, repeat: int, solver=run) -> dict:
     # calibrate the end time so that the run takes about `steps` steps
-    probe = run(scene_for(case, cells, 1e-3))
+    probe = solver(scene_for(case, cells, 1e-3))
     end = 1e-3 * steps / max(probe.steps, 1)
     scene = scene_for(case, cells, end)
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
-        result = run(scene)
+        result = solver(scene)
         best = min(best, time.perf_counter() - t0)
     updates = cells * 2 * result.steps
     return {"path": result.paths[0], "case": case, "cells": cells, "steps": result.steps,
             "wall_time_s": best, "cell_updates_per_s": updates / best}
+
+
+# one-medium scenes forced through the full two-phase model: what the reduced paths save
+# (the results agree to 1e-12: tests/verification/test_two_phase.py, degeneracy tests)
+FORCED = ("pure_fluid", "pure_fluid_frictionless", "pure_grains_coulomb", "pure_grains_mu_i")
 
 
 def main() -> None:
@@ -130,7 +138,20 @@ def main() -> None:
             rows.append(row)
             print(f"{case:22s} N = {n:>7d}: {row['cell_updates_per_s'] / 1e6:7.1f} M "
                   f"cell-updates/s ({row['steps']} steps, {row['wall_time_s']:.3f} s)")
-    ref = {r["cells"]: r["cell_updates_per_s"] for r in rows if r["case"] == "pure_fluid"}
+    reduced = {(r["case"], r["cells"]): r for r in rows}
+    for case in FORCED:
+        for n in args.sizes:
+            row = measure(case, n, args.steps, args.repeat, solver=run_two_phase)
+            row["path"] = "two_phase (forced)"
+            own = reduced[(case, n)]
+            row["reduced_path_speedup"] = row["wall_time_s"] / own["wall_time_s"] * (
+                own["steps"] / row["steps"])
+            rows.append(row)
+            print(f"{case:22s} N = {n:>7d} through the full model: "
+                  f"{row['cell_updates_per_s'] / 1e6:7.1f} M cell-updates/s, the reduced path "
+                  f"is {row['reduced_path_speedup']:.2f}x faster")
+    ref = {r["cells"]: r["cell_updates_per_s"] for r in rows if r["case"] == "pure_fluid"
+           and r["path"] == "pure_fluid"}
     for r in rows:
         if r["cells"] in ref:
             r["ratio_to_pure_fluid"] = r["cell_updates_per_s"] / ref[r["cells"]]

@@ -82,7 +82,8 @@ def _edge(E, j, h_min, gc, h, u, F):
         hp = max(E[2 * p, j], 0.0)
         h[p] = hp
         total += hp
-        u[p] = desingularised_velocity(hp, E[2 * p + 1, j], h_min)
+        # an absent pair has u = 0 (what the desingularisation gives at h = 0), no division
+        u[p] = desingularised_velocity(hp, E[2 * p + 1, j], h_min) if hp > 0.0 else 0.0
     hm = h[MIX_S] + h[MIX_F]
     c = math.sqrt(gc * total)
     hi = -1e300
@@ -134,6 +135,10 @@ def fluxes_stack(UL, UR, gc_e, h_min, ng, left, right, H, HR, speed, hm_, um_, F
         r_p = hp_[MIX_F] * (up_[MIX_S] - up_[MIX_F])
         HR[f] = (ap * r_m - am * r_p) * inv
         for p in range(NPAIR):
+            if hm_[p] == 0.0 and hp_[p] == 0.0:  # absent on both sides: no flux (exactly)
+                H[2 * p, f] = 0.0
+                H[2 * p + 1, f] = 0.0
+                continue
             qm = hm_[p] * um_[p]
             qp = hp_[p] * up_[p]
             diff = ap * am
