@@ -62,6 +62,7 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
     gamma = p[P.RHO_F] / p[P.RHO_S]
     neg_tol = -1e-9 * h_min
     code = OK
+    neg_value = 0.0
     for j in range(ng, ng + n):
         w_out, w_in, inv_r = geo[0, j + 1], geo[0, j], geo[1, j]
         for r in range(ROWS):
@@ -102,6 +103,10 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             us = _vel(hs, U[5, j])
             p_b, tan_psi, _ = pressure_and_dilatancy(hm, phi, us, gc, p)
             s_rate = hm * (3.0 * abs(us) / hm) * tan_psi  # h^m γ̇ tanψ, Eq. 85
+        elif hs > 0.0:
+            # a mixture film below h_min: no dilatancy, but its grains keep the friction of
+            # their buoyant weight (Eq. 79), as a pure-grain film keeps its own
+            p_b = max((p[P.RHO_S] - p[P.RHO_F]) * hs * gc, 0.0)
         if hw > 0.0:
             s_rate -= (R[j] - R[j - 1]) / dx  # − ∂x(h^m φ^f (ū^s − ū^f))
         for r in range(0, ROWS, 2):
@@ -112,6 +117,7 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
                     code = NEGATIVE_THICKNESS
                     bad[0] = j - ng
                     bad[2] = r
+                    neg_value = e[r]  # reported in Uout (the diagnostic), not the later value
         mass_transfer(e, s_rate, dt, phi_g, p[P.PHI_MAX])
         # Heun combination, then the stiff steps over a1 dt on the combined value (L-stable,
         # see graflow.numerics.stepper.update)
@@ -122,6 +128,8 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
                 Uout[r, j] = 0.0
             kf[0, j] = 0.0
             kf[1, j] = 0.0
+            if code != OK and bad[0] == j - ng:
+                Uout[bad[2], j] = neg_value
             continue
         settle_dilute_mixture(e, p[P.PHI_SETTLE], phi_g)
         mix_pure_layers(e, phi_g)
@@ -135,7 +143,9 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
         layer_friction(e, dt_f, gc, kappa_c[j], p_b, k_fluid, k_mix, geo[3, j], p)
         for r in range(ROWS):
             Uout[r, j] = e[r]
-        if code == OK:
+        if code != OK and bad[0] == j - ng:
+            Uout[bad[2], j] = neg_value  # the Euler-stage value that failed the check
+        elif code == OK:
             for r in range(ROWS):
                 v = Uout[r, j]
                 if v != v or abs(v) == math.inf:

@@ -157,3 +157,26 @@ def test_step_halving_carries_courant_one_through_a_torn_layer():
         assert np.isfinite(h).all() and h.min() >= 0.0
         mass = h.sum(axis=1) * (2.0 / 200)
         np.testing.assert_allclose(mass, mass[0], rtol=1e-12)
+
+
+def test_two_phase_failure_reports_the_negative_value_that_stopped_it():
+    # Cr 0.9 without the step-halving retry: a first stage empties a fluid cell beyond what
+    # it holds; the diagnostic names that (negative) Euler-stage value, not what the later
+    # source steps made of it
+    scene = parse_scene({
+        "domain": {"length": 2.0, "cells": 80, "left": "wall", "right": "wall"},
+        "bed": {"kind": "constant", "inclination": 0.0},
+        "fluid": {"density": 1000.0, "viscosity": 1e-3, "manning_n": 0.01},
+        "grains": {"diameter": 1e-3, "density": 2650.0, "volume_fraction": 0.6,
+                   "rheology": {"kind": "mu_i", "mu1": 0.38, "mu2": 0.64}},
+        "initial": {"mixture_layer": {"thickness": {"shapes": [
+            {"kind": "box", "start": 0.1, "end": 0.5, "value": 0.1}]},
+            "solid_volume_fraction": {"background": 0.585}}},
+        "numerics": {"end_time": 1.0, "courant": 0.9, "max_step_halvings": 0}})
+    r = run(scene)
+    assert r.status == "failed"
+    assert r.failure.variable.endswith("thickness") or "volume" in r.failure.variable
+    assert r.failure.value < 0.0
+    data = scene.model_dump(mode="json")
+    data["numerics"]["max_step_halvings"] = 4
+    assert run(type(scene).model_validate(data)).status == "completed"

@@ -239,3 +239,27 @@ def test_water_drains_from_a_resting_deposit_and_runs_ahead():
     g = 0.6 * f["grain_layer_thickness"][-1] + (f["mixture_layer_thickness"][-1]
                                                  * f["mixture_layer_solid_volume_fraction"][-1])
     assert g[r.x < 0.6].sum() * dx > 0.99 * grains[-1]
+
+
+@pytest.mark.parametrize("h_min", [1e-4, 1e-2])
+def test_a_mixture_film_below_h_min_keeps_its_basal_friction(h_min):
+    # 5 mm of saturated mixture on 10°, Coulomb 30°: the friction of the grains' buoyant
+    # weight, (ρs − ρf) φs g cosζ tan30° = 543 φs·g cosζ... per unit volume, exceeds the pull on
+    # the grains, so they stay at rest whether the layer is thicker than h_min or not (before
+    # the fix a film below h_min slid frictionless: 1.70 m/s = g sin10° · 1 s at h_min = 1e-2)
+    scene = parse_scene({
+        "domain": {"length": 0.04, "cells": 4, "left": "periodic", "right": "periodic"},
+        "bed": {"kind": "constant", "inclination": 10.0},
+        "fluid": {**WATER, "manning_n": 0.0}, "grains": GRAINS,
+        "mixture": {"dilatancy": False,
+                    "rheology": {"kind": "coulomb", "friction_angle": 30.0}},
+        "initial": {"mixture_layer": {"thickness": {"background": 0.005},
+                                      "solid_volume_fraction": {"background": 0.585}}},
+        "numerics": {"end_time": 1.0, "h_min": h_min}})
+    r = run(scene)
+    assert r.status == "completed"
+    hs = (r.fields["mixture_layer_thickness"] * r.fields["mixture_layer_solid_volume_fraction"])
+    assert np.abs(r.fields["mixture_layer_grain_velocity"][-1]).max() == 0.0, hs[-1]
+    # the pore water only seeps through the resting grains (Darcy, mm s-1 to cm s-1 for
+    # d = 1 mm), far from the free slide
+    assert np.abs(r.fields["mixture_layer_fluid_velocity"][-1]).max() < 0.05
