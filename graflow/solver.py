@@ -133,7 +133,7 @@ def run(scene, progress: ProgressCallback | None = None,
             t, k, code, gauges.next = stepper.advance(
                 h, q, *work, grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c,
                 grid.wall_offset_left, grid.wall_offset_right, grid.r_e, grid.inv_r_c,
-                grid.hoop, grid.u_wall, grid.ng, grid.left, grid.right, grid.dx, num.limiter_theta,
+                grid.hoop, grid.u_wall, grid.left, grid.right, grid.dx, num.limiter_theta,
                 num.courant, num.h_min, num.gravity, path.law, *path.params,
                 path.static_faces, stepper.STAGES[num.time_integrator],
                 num.max_step_halvings, t, float(t_out), min(chunk, num.max_steps - steps),

@@ -125,7 +125,7 @@ def run_two_phase(scene, progress=None, progress_interval: float = 0.25) -> RunR
             t, k, code, gauges.next = ms.advance_stack(
                 U, w["U1"], w["U2"], w["UL"], w["UR"], w["H"], w["R"], w["speed"], w["sc"],
                 w["kf"], w["e"], grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, geo,
-                grid.wall_offset_left, grid.wall_offset_right, grid.ng, grid.left, grid.right,
+                grid.wall_offset_left, grid.wall_offset_right, grid.left, grid.right,
                 grid.dx, num.limiter_theta, num.courant, p, stepper.STAGES[num.time_integrator],
                 num.max_step_halvings, t, float(t_out),
                 min(chunk, num.max_steps - steps), gauges.idx, gauges.wgt, gauges.times,

@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from graflow.numerics import mixture_params as P
+from graflow.numerics.boundary import NG
 from graflow.numerics.multilayer import fill_ghosts_stack, fluxes_stack, reconstruct_stack
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
 from graflow.numerics.mixture_sources import (drag_step, layer_friction, mass_transfer,
@@ -26,7 +27,7 @@ from graflow.physics.mixture import basal_particle_pressure
 
 OK, NEGATIVE_THICKNESS, NAN_THICKNESS, NAN_MOMENTUM = 0, 1, 2, 3
 ROWS = 8
-from graflow.numerics.stepper import POSITIVITY_CFL  # noqa: E402
+from graflow.numerics.stepper import POSITIVITY_CFL, SPEED_TOL  # noqa: E402
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -50,10 +51,11 @@ def pressure_and_dilatancy(hm, phi_s, us, gc, p):
 
 @njit(cache=True, error_model="numpy")
 def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta, p,
-                 ng, Uout, kf, e, bad):
+                 Uout, kf, e, bad):
     """One stage U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells (L: fluxes,
     gravity, non-conservative products, mass transfer; F: pore filling, drag, friction);
     returns a failure code (first offending cell and row in ``bad``)."""
+    ng = NG
     n = U.shape[1] - 2 * ng
     lam = dt / dx
     dt_f = a1 * dt
@@ -175,13 +177,14 @@ def _sample(U, idx, wgt, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, off_r):
+def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r):
     """Ghosts, reconstruction, fluxes and the face values R of h^m φ^f (ū^s − ū^f) for the
     state U; returns the largest face speed."""
-    fill_ghosts_stack(U, ng, left, right, off_l, off_r)
+    fill_ghosts_stack(U, left, right, off_l, off_r)
     reconstruct_stack(U, theta, UL, UR)
-    fluxes_stack(UL, UR, gc_e, p[P.H_MIN], ng, left, right, H, R, speed, sc[0, :4],
+    fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, sc[0, :4],
                  sc[1, :4], sc[2], sc[3, :4], sc[4, :4], sc[5])
+    ng = NG
     n = U.shape[1] - 2 * ng
     a = 0.0
     for f in range(ng - 1, ng + n):
@@ -191,88 +194,91 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, o
 
 @njit(cache=True, error_model="numpy")
 def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c, geo, off_l,
-            off_r, ng, left, right, dx, theta, courant, p, t, t_end, stages, max_halvings, a,
+            off_r, left, right, dx, theta, courant, p, t, t_end, stages, max_halvings, a,
             dt, bad):
     """The Runge–Kutta stages of one step from U, whose fluxes are in H, R (as
     :func:`graflow.numerics.stepper._stages`); returns ``(code, dt, out)``, the result in U1
     when ``out`` is 1, in U2 when it is 2."""
     code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
-                        theta, p, ng, U1, kf, e, bad)
+                        theta, p, U1, kf, e, bad)
     halvings = 0
     while code == NEGATIVE_THICKNESS and halvings < max_halvings:
         halvings += 1  # as graflow.numerics.stepper: the same fluxes over Δt/2
         dt *= 0.5
         code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
-                            theta, p, ng, U1, kf, e, bad)
+                            theta, p, U1, kf, e, bad)
     if code != OK or stages == 1:
         bad[1] = 1
         return code, dt, 1
-    a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, off_r)
+    a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r)
     retries = 0
-    while a2 * dt > POSITIVITY_CFL * dx and a2 > a and retries < 8:
+    while (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
+           and retries < 8):
         retries += 1
         # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
         # per Euler stage) would be lost; redo the step with the second stage's speed
         a = a2
         dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
-        _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, off_r)
+        _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r)
         code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
-                            theta, p, ng, U1, kf, e, bad)
+                            theta, p, U1, kf, e, bad)
         if code != OK:
             bad[1] = 1
             return code, dt, 1
-        a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l,
+        a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l,
                     off_r)
     b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
     code = update_stack(U1, U, b0, b1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta,
-                        p, ng, U2, kf, e, bad)
+                        p, U2, kf, e, bad)
     if code != OK or stages == 2:
         bad[1] = 2
         return code, dt, 2
-    _stage(U2, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, off_r)
+    _stage(U2, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r)
     code = update_stack(U2, U, 1.0 / 3.0, 2.0 / 3.0, dt, dx, H, UL, UR, R, gs_c, gc_c,
-                        kappa_c, geo, theta, p, ng, U1, kf, e, bad)
+                        kappa_c, geo, theta, p, U1, kf, e, bad)
     bad[1] = 1
     return code, dt, 1
 
 
 @njit(cache=True, error_model="numpy")
 def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c,
-                  geo, off_l, off_r, ng, left, right, dx, theta, courant, p, stages,
-                  max_halvings, t, t_end, max_steps, g_idx, g_wgt, g_times, g_next, g_out, gs0, gs1, bad):
+                  geo, off_l, off_r, left, right, dx, theta, courant, p, stages,
+                  max_halvings, t, t_end, max_steps, g_idx, g_wgt, g_times, g_next, g_out, gs0,
+                  gs1, bad):
     """Advance the stacked state U in place from t towards t_end by at most max_steps steps
     of the ``stages``-stage SSP Runge–Kutta method (as
     :func:`graflow.numerics.stepper.advance`, whole-step halving included); gauges sample
     the 8 rows."""
+    ng = NG
     n = U.shape[1] - 2 * ng
     steps = 0
     code = OK
     n_g = g_times.shape[0]
     if n_g > 0:
-        fill_ghosts_stack(U, ng, left, right, off_l, off_r)
+        fill_ghosts_stack(U, left, right, off_l, off_r)
         _sample(U, g_idx, g_wgt, gs0)
         while g_next < n_g and g_times[g_next] <= t:
             g_out[:, :, g_next] = gs0
             g_next += 1
     while t < t_end and steps < max_steps:
-        a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l, off_r)
+        a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r)
         dt = t_end - t
         if a > 0.0:
             dt = min(dt, courant * dx / a)
             if t + dt > t_end - 1e-12 * dt:
                 dt = t_end - t
         code, dt, out = _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e,
-                                kappa_c, geo, off_l, off_r, ng, left, right, dx, theta,
+                                kappa_c, geo, off_l, off_r, left, right, dx, theta,
                                 courant, p, t, t_end, stages, max_halvings, a, dt,
                                 bad)
         halvings = 0
         while code == NEGATIVE_THICKNESS and halvings < max_halvings:
             halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
-            a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, ng, left, right, off_l,
+            a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l,
                        off_r)
             code, dt, out = _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c,
-                                    gc_e, kappa_c, geo, off_l, off_r, ng, left, right, dx,
+                                    gc_e, kappa_c, geo, off_l, off_r, left, right, dx,
                                     theta, courant, p, t, t_end, stages, max_halvings, a, dt,
                                 bad)
         if code != OK:
@@ -288,7 +294,7 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
         t_new = t + dt if dt < t_end - t else t_end
         steps += 1
         if n_g > 0 and g_next < n_g:
-            fill_ghosts_stack(U, ng, left, right, off_l, off_r)
+            fill_ghosts_stack(U, left, right, off_l, off_r)
             _sample(U, g_idx, g_wgt, gs1)
             while g_next < n_g and g_times[g_next] <= t_new:
                 s_w = (g_times[g_next] - t) / (t_new - t)
@@ -296,7 +302,7 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
                 g_next += 1
             gs0[:, :] = gs1
         t = t_new
-    fill_ghosts_stack(U, ng, left, right, off_l, off_r)
+    fill_ghosts_stack(U, left, right, off_l, off_r)
     return t, steps, code, g_next
 
 

@@ -25,7 +25,7 @@ import math
 
 from numba import njit
 
-from graflow.numerics.boundary import OUTFLOW, WALL
+from graflow.numerics.boundary import NG, OUTFLOW, WALL
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
 
 NPAIR = 4
@@ -33,9 +33,10 @@ GRAIN, FLUID, MIX_S, MIX_F = 0, 1, 2, 3
 
 
 @njit(cache=True, error_model="numpy")
-def fill_ghosts_stack(U, ng, left, right, off_left, off_right):
+def fill_ghosts_stack(U, left, right, off_left, off_right):
     """Ghost cells of every pair (see :func:`graflow.numerics.boundary.fill_ghosts`); at a wall
     each thickness is continued by its share h_k/H of the at-rest offset of the whole stack."""
+    ng = NG
     n_tot = U.shape[1]
     n = n_tot - 2 * ng
     for k in range(ng):
@@ -100,7 +101,7 @@ def _edge(E, j, h_min, gc, h, u, F):
 
 
 @njit(cache=True, error_model="numpy")
-def fluxes_stack(UL, UR, gc_e, h_min, ng, left, right, H, HR, speed, hm_, um_, Fm, hp_, up_,
+def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, hm_, um_, Fm, hp_, up_,
                  Fp):
     """Central-upwind fluxes of all rows through the faces of the interior cells with one
     pair of one-sided speeds per face (Kurganov, Noelle & Petrova 2001). Grains (pairs 0 and
@@ -110,6 +111,7 @@ def fluxes_stack(UL, UR, gc_e, h_min, ng, left, right, H, HR, speed, hm_, um_, F
     mixture-volume flux minus the grain-advected one without their common diffusion, so
     that with the mass transfer the mixture surface moves with its grains
     (Eqs. 72, 76). ``hm_ … Fp`` are scratch vectors (4, 4, 8, 4, 4, 8)."""
+    ng = NG
     n = UL.shape[1] - 2 * ng
     for f in range(ng - 1, ng + n):
         gc = gc_e[f + 1]

@@ -11,7 +11,7 @@ by the neighbours, so thin fronts on steep slopes run freely; it is still exactl
 a fluid at rest on a constant slope (linear h is reconstructed exactly), walls included (see
 :func:`graflow.numerics.boundary.fill_ghosts`).
 
-Array conventions: cell arrays have ``n + 2 ng`` entries (``ng`` ghost cells at each end);
+Array conventions: cell arrays have ``n + 2 NG`` entries (``NG`` ghost cells at each end);
 edge arrays ``n + 2 ng + 1`` (edge ``k`` is the left edge of cell ``k``); face arrays hold the
 flux through edge ``f + 1`` (between cells ``f`` and ``f + 1``) at index ``f``.
 Kernel symbols follow the paper: ``h`` thickness [m], ``q`` = h ū [m² s-1].
@@ -21,7 +21,7 @@ import math
 
 from numba import njit
 
-from graflow.numerics.boundary import WALL
+from graflow.numerics.boundary import NG, WALL
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
 
 
@@ -48,7 +48,7 @@ def _wall_flux(h, q, gc, h_min):
 
 
 @njit(cache=True, error_model="numpy")
-def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, ng, left, right, Hh, Hq, speed):
+def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed):
     """Central-upwind fluxes through the faces of the interior cells, and the local speed
     bound max(a⁺, −a⁻) at each face.
 
@@ -58,6 +58,7 @@ def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, ng, left, right, Hh, Hq, s
     zero gets no numerical diffusion: grains held by friction stay exactly at rest.
     A wall face carries no mass whatever the ghost cells hold.
     """
+    ng = NG
     n_tot = hl.shape[0]
     n = n_tot - 2 * ng
     for f in range(ng - 1, ng + n):
@@ -103,8 +104,9 @@ def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, ng, left, right, Hh, Hq, s
 
 
 @njit(cache=True, error_model="numpy")
-def max_speed(speed, ng, n):
+def max_speed(speed, n):
     """Largest face speed (a separate loop so that the flux loop can vectorise)."""
+    ng = NG
     a = 0.0
     for f in range(ng - 1, ng + n):
         a = max(a, speed[f])

@@ -14,7 +14,7 @@ import math
 
 from numba import njit
 
-from graflow.numerics.boundary import fill_ghosts
+from graflow.numerics.boundary import NG, fill_ghosts
 from graflow.numerics.reconstruction import desingularised_velocity
 from graflow.numerics.single_layer import fluxes, max_speed, reconstruct
 from graflow.physics.friction import (coulomb_velocity, manning_coefficient, manning_velocity,
@@ -24,6 +24,9 @@ NO_FRICTION, MANNING, COULOMB, MU_I = 0, 1, 2, 3
 # failure codes returned by the kernels
 OK, NEGATIVE_THICKNESS, NAN_THICKNESS, NAN_MOMENTUM = 0, 1, 2, 3
 POSITIVITY_CFL = 0.5  # Kurganov & Petrova (2007): a forward-Euler stage keeps h >= 0
+# the second-stage speed check ignores rises of the face speed below 0.1 %: at Cr = 1/2 a
+# round-off rise (median 6e-7 relative) redid 40 % of the steps of a dam break
+SPEED_TOL = 1.0 + 1e-3
 STAGES = {"forward_euler": 1, "ssp_rk2": 2, "ssp_rk3": 3}  # numerics.time_integrator
 
 
@@ -40,7 +43,7 @@ def _friction(law, u_star, h, dt, normal, g, h_min, k, p0, p1, p2, p3, p4):
 
 @njit(cache=True, error_model="numpy")
 def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c, hoop,
-           u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h_out, q_out, kf, bad):
+           u_wall, h_min, g, law, p0, p1, p2, p3, p4, h_out, q_out, kf, bad):
     """One stage: U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells.
 
     L is the flux difference plus the gravity source g sinζ h (Eqs. 68, 71); F_τ the
@@ -51,6 +54,7 @@ def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r
     per step, at the first stage's thickness (``kf``), and reused in the second. Returns a
     failure code and writes the first offending cell into ``bad[0]``.
     """
+    ng = NG
     n = h.shape[0] - 2 * ng
     lam = dt / dx
     dt_f = a1 * dt
@@ -102,18 +106,18 @@ def _gauge_values(h, q, idx, wgt, h_min, gh, gu):
 
 
 @njit(cache=True, error_model="numpy")
-def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left, right,
+def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
                theta, h_min, static_faces):
     """Ghosts, reconstruction and fluxes of the state (h, q); returns the largest face speed."""
-    fill_ghosts(h, q, ng, left, right, off_l, off_r)
+    fill_ghosts(h, q, left, right, off_l, off_r)
     reconstruct(h, q, theta, hl, hr, ql, qr)
-    fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, ng, left, right, Hh, Hq, speed)
-    return max_speed(speed, ng, h.shape[0] - 2 * ng)
+    fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed)
+    return max_speed(speed, h.shape[0] - 2 * NG)
 
 
 @njit(cache=True, error_model="numpy")
 def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c, gc_e,
-            kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, ng, left, right, dx, theta,
+            kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, left, right, dx, theta,
             courant, h_min, g, law, p0, p1, p2, p3, p4, static_faces, t, t_end, stages,
             max_halvings, a, dt, bad):
     """The Runge–Kutta stages of one step from (h, q), whose fluxes are in Hh, Hq.
@@ -124,7 +128,7 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
     the same fluxes over Δt/2, at most max_halvings times; a step whose later stages are
     faster than its first is shortened to the later speed, see the module notes)."""
     code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
-                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1, kf, bad)
+                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1, kf, bad)
     halvings = 0
     while code == NEGATIVE_THICKNESS and halvings < max_halvings:
         # a Courant number above 1/2 can empty a cell beyond what it holds: the same
@@ -132,40 +136,41 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
         halvings += 1
         dt *= 0.5
         code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                      inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1,
+                      inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
                       kf, bad)
     if code != OK or stages == 1:
         bad[1] = 1
         return code, dt, 1
-    a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left,
+    a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
                     right, theta, h_min, static_faces)
     retries = 0
-    while a2 * dt > POSITIVITY_CFL * dx and a2 > a and retries < 8:
+    while (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
+           and retries < 8):
         retries += 1
         # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
         # per Euler stage) would be lost; redo the step with the second stage's speed
         a = a2
         dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
-        _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left, right,
+        _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
                    theta, h_min, static_faces)
         code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                      inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1,
+                      inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
                       kf, bad)
         if code != OK:
             bad[1] = 1
             return code, dt, 1
-        a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng,
+        a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r,
                         left, right, theta, h_min, static_faces)
     b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
     code = update(h1, q1, h, q, b0, b1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
-                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h2, q2, kf, bad)
+                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h2, q2, kf, bad)
     if code != OK or stages == 2:
         bad[1] = 2
         return code, dt, 2
-    _fluxes_of(h2, q2, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left, right,
+    _fluxes_of(h2, q2, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
                theta, h_min, static_faces)
     code = update(h2, q2, h, q, 1.0 / 3.0, 2.0 / 3.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c,
-                  r_e, inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, ng, h1, q1,
+                  r_e, inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
                   kf, bad)
     bad[1] = 1
     return code, dt, 1
@@ -173,7 +178,7 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
 
 @njit(cache=True, error_model="numpy")
 def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
-            gs_c, gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, ng, left,
+            gs_c, gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, left,
             right, dx, theta, courant,
             h_min, g, law, p0, p1, p2, p3, p4, static_faces, stages, max_halvings, t, t_end,
             max_steps,
@@ -186,12 +191,13 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
     (1: h1, q1; 2: h2, q2). A step one of whose stages goes negative is redone whole with
     Δt/2, at most max_halvings times, before the run stops.
     """
+    ng = NG
     n = h.shape[0] - 2 * ng
     steps = 0
     code = OK
     n_g = g_times.shape[0]
     if n_g > 0:
-        fill_ghosts(h, q, ng, left, right, off_l, off_r)
+        fill_ghosts(h, q, left, right, off_l, off_r)
         _gauge_values(h, q, g_idx, g_wgt, h_min, gh0, gu0)
         while g_next < n_g and g_times[g_next] <= t:
             for s in range(g_idx.shape[0]):
@@ -199,7 +205,7 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
                 g_u[s, g_next] = gu0[s]
             g_next += 1
     while t < t_end and steps < max_steps:
-        a = _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left,
+        a = _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
                        right, theta, h_min, static_faces)
         dt = t_end - t
         if a > 0.0:
@@ -207,19 +213,18 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
             if t + dt > t_end - 1e-12 * dt:
                 dt = t_end - t
         code, dt, out = _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c,
-                                gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall,
-                                ng, left, right, dx, theta, courant, h_min, g, law, p0, p1, p2,
+                                gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, left, right, dx, theta, courant, h_min, g, law, p0, p1, p2,
                                 p3, p4, static_faces, t, t_end, stages, max_halvings, a, dt,
                                 bad)
         halvings = 0
         while code == NEGATIVE_THICKNESS and halvings < max_halvings:
             halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
-            a = _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, ng, left,
+            a = _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
                            right, theta, h_min, static_faces)
             code, dt, out = _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
                                     gs_c, gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c,
-                                    hoop, u_wall, ng, left, right, dx, theta, courant, h_min,
+                                    hoop, u_wall, left, right, dx, theta, courant, h_min,
                                     g, law, p0, p1, p2, p3, p4, static_faces, t, t_end,
                                     stages, max_halvings, a, dt, bad)
         if code != OK:
@@ -235,7 +240,7 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
         t_new = t + dt if dt < t_end - t else t_end
         steps += 1
         if g_next < n_g and g_times[g_next] <= t_new:
-            fill_ghosts(h, q, ng, left, right, off_l, off_r)
+            fill_ghosts(h, q, left, right, off_l, off_r)
             _gauge_values(h, q, g_idx, g_wgt, h_min, gh1, gu1)
             while g_next < n_g and g_times[g_next] <= t_new:
                 s_w = (g_times[g_next] - t) / (t_new - t)
@@ -247,8 +252,8 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
                 gh0[s] = gh1[s]
                 gu0[s] = gu1[s]
         elif n_g > 0 and g_next < n_g:
-            fill_ghosts(h, q, ng, left, right, off_l, off_r)
+            fill_ghosts(h, q, left, right, off_l, off_r)
             _gauge_values(h, q, g_idx, g_wgt, h_min, gh0, gu0)
         t = t_new
-    fill_ghosts(h, q, ng, left, right, off_l, off_r)
+    fill_ghosts(h, q, left, right, off_l, off_r)
     return t, steps, code, g_next
