@@ -181,7 +181,7 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r
     """Ghosts, reconstruction, fluxes and the face values R of h^m φ^f (ū^s − ū^f) for the
     state U; returns the largest face speed."""
     fill_ghosts_stack(U, left, right, off_l, off_r)
-    reconstruct_stack(U, theta, UL, UR)
+    reconstruct_stack(U, theta, UL, UR, speed)  # speed: scratch until the fluxes
     fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, sc[0, :4],
                  sc[1, :4], sc[2], sc[3, :4], sc[4, :4], sc[5])
     ng = NG

@@ -64,14 +64,41 @@ def fill_ghosts_stack(U, left, right, off_left, off_right):
 
 
 @njit(cache=True, error_model="numpy")
-def reconstruct_stack(U, theta, UL, UR):
-    """Minmod-limited left/right edge values of every row (Eq. 104)."""
+def reconstruct_stack(U, theta, UL, UR, u):
+    """Minmod-limited left/right edge values of every row (Eq. 104); each pair's edge
+    momentum is then clipped so that its edge velocity lies within the velocities of the
+    cell and its neighbours, as :func:`graflow.numerics.single_layer.reconstruct` does
+    (``u`` is scratch)."""
     n_tot = U.shape[1]
-    for r in range(2 * NPAIR):
+    for p in range(NPAIR):
+        rh = 2 * p
+        rq = rh + 1
+        present = False
+        for j in range(n_tot):
+            if U[rh, j] > 0.0:
+                present = True
+                break
+        if not present:  # a layer absent everywhere: zero edges (what the clipping gives)
+            for j in range(n_tot):
+                UL[rh, j] = 0.0
+                UR[rh, j] = 0.0
+                UL[rq, j] = 0.0
+                UR[rq, j] = 0.0
+            continue
+        for j in range(n_tot):
+            hj = U[rh, j]
+            u[j] = U[rq, j] / hj if hj > 0.0 else 0.0
         for j in range(1, n_tot - 1):
-            d = 0.5 * limited_difference(U[r, j - 1], U[r, j], U[r, j + 1], theta)
-            UL[r, j] = U[r, j] - d
-            UR[r, j] = U[r, j] + d
+            dh = 0.5 * limited_difference(U[rh, j - 1], U[rh, j], U[rh, j + 1], theta)
+            dq = 0.5 * limited_difference(U[rq, j - 1], U[rq, j], U[rq, j + 1], theta)
+            lo = min(min(u[j - 1], u[j]), u[j + 1])
+            hi = max(max(u[j - 1], u[j]), u[j + 1])
+            h_l = U[rh, j] - dh
+            h_r = U[rh, j] + dh
+            UL[rh, j] = h_l
+            UR[rh, j] = h_r
+            UL[rq, j] = min(max(U[rq, j] - dq, h_l * lo), h_l * hi)
+            UR[rq, j] = min(max(U[rq, j] + dq, h_r * lo), h_r * hi)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

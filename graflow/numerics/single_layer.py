@@ -26,16 +26,28 @@ from graflow.numerics.reconstruction import desingularised_velocity, limited_dif
 
 
 @njit(cache=True, error_model="numpy")
-def reconstruct(h, q, theta, hl, hr, ql, qr):
-    """Left/right edge values of h and q in every cell that has two neighbours."""
+def reconstruct(h, q, theta, hl, hr, ql, qr, u):
+    """Left/right edge values of h and q in every cell that has two neighbours.
+
+    h and q are limited separately; then each edge's velocity q/h is kept within the range of
+    the velocities of the cell and its two neighbours (``u`` is scratch for them) by clipping
+    the edge momentum to h·u_min … h·u_max. Without it the two slopes could disagree at a
+    thin front cell whose h-slope nearly empties its front edge: with θ = 2 films ran at
+    570 m/s ahead of Ritter's 6.3 m/s front, and the run took 80 times too many steps."""
     n_tot = h.shape[0]
+    for j in range(n_tot):
+        u[j] = q[j] / h[j] if h[j] > 0.0 else 0.0
     for j in range(1, n_tot - 1):
         dh = 0.5 * limited_difference(h[j - 1], h[j], h[j + 1], theta)
         dq = 0.5 * limited_difference(q[j - 1], q[j], q[j + 1], theta)
-        hl[j] = h[j] - dh
-        hr[j] = h[j] + dh
-        ql[j] = q[j] - dq
-        qr[j] = q[j] + dq
+        lo = min(min(u[j - 1], u[j]), u[j + 1])
+        hi = max(max(u[j - 1], u[j]), u[j + 1])
+        h_l = h[j] - dh
+        h_r = h[j] + dh
+        hl[j] = h_l
+        hr[j] = h_r
+        ql[j] = min(max(q[j] - dq, h_l * lo), h_l * hi)
+        qr[j] = min(max(q[j] + dq, h_r * lo), h_r * hi)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

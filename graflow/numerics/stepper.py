@@ -110,7 +110,7 @@ def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, ri
                theta, h_min, static_faces):
     """Ghosts, reconstruction and fluxes of the state (h, q); returns the largest face speed."""
     fill_ghosts(h, q, left, right, off_l, off_r)
-    reconstruct(h, q, theta, hl, hr, ql, qr)
+    reconstruct(h, q, theta, hl, hr, ql, qr, speed)  # speed: scratch until fluxes
     fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed)
     return max_speed(speed, h.shape[0] - 2 * NG)
 

@@ -52,8 +52,8 @@ def test_failing_run_exits_3_and_keeps_good_states(tmp_path):
     scene = yaml.safe_load((SCENES / "dam_break_wet.yaml").read_text())
     scene["initial"]["fluid_layer"] = {  # torn apart by opposite velocities, Courant 1
         "thickness": {"shapes": [{"kind": "box", "start": -0.2, "end": 0.2, "value": 0.05}]},
-        "velocity": {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": -4.0},
-                                {"kind": "box", "start": 0, "end": 1, "value": 4.0}]}}
+        "velocity": {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": -8.0},
+                                {"kind": "box", "start": 0, "end": 1, "value": 8.0}]}}
     scene["numerics"].update(courant=1.0, limiter_theta=2.0, output_interval=0.002,
                              max_step_halvings=0)
     path = tmp_path / "bad.yaml"

@@ -51,7 +51,7 @@ def test_two_media_scene_takes_the_two_phase_path():
 
 
 def test_blow_up_stops_with_diagnostic_and_keeps_last_good_state():
-    # Courant 1 with the least diffusive limiter on a layer torn apart by opposite velocities
+    # Courant 1 with the least diffusive limiter on a layer torn apart by opposite velocities (±8 m/s)
     # (a dry zone opens at x = 0) violates the positivity condition of a forward-Euler stage
     # (Cr <= 1/2): with the step-halving retry switched off (max_step_halvings = 0) a
     # negative thickness appears after a few steps and the run must stop
@@ -62,8 +62,8 @@ def test_blow_up_stops_with_diagnostic_and_keeps_last_good_state():
         "initial": {"fluid_layer": {
             "thickness": {"shapes": [{"kind": "box", "start": -0.2, "end": 0.2,
                                       "value": 0.05}]},
-            "velocity": {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": -4.0},
-                                    {"kind": "box", "start": 0, "end": 1, "value": 4.0}]}}},
+            "velocity": {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": -8.0},
+                                    {"kind": "box", "start": 0, "end": 1, "value": 8.0}]}}},
         "numerics": {"end_time": 0.15, "output_interval": 0.002, "courant": 1.0,
                      "limiter_theta": 2.0, "max_step_halvings": 0}})
     r = run(scene)

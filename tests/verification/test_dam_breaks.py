@@ -59,7 +59,28 @@ def test_ritter_front_stays_dry_and_positive():
     # first-order front at N = 400) beyond it.
     # Films thinner than h_min run ahead of the front (they count as no layer, as in the
     # paper's regime logic, Section 3.1); they stay below h_min.
-    front = 2.0 * np.sqrt(9.81) * T_END
+    c0 = np.sqrt(9.81)
+    front = 2.0 * c0 * T_END
     h_min = 1e-4
     assert np.all(h[-1][result.x > front + 6 * 2.0 / 400] <= h_min)
-    assert np.any(h[-1][result.x > front - 2 * 2.0 / 400] > h_min)
+    # the exact h = h_min contour, h = (2 c0 − x/t)²/(9 g), is at 0.9255 m; the computed one
+    # trails it by the front's smearing: measured 0.8675 m (11.6 cells) at N = 400
+    contour = front - np.sqrt(9.0 * 9.81 * h_min) * T_END
+    wet_end = result.x[h[-1] > h_min].max()
+    assert contour - 14 * 2.0 / 400 < wet_end < contour + 6 * 2.0 / 400, wet_end
+
+
+@pytest.mark.parametrize("theta", [1.0, 1.3, 1.5, 2.0])
+def test_ritter_dry_front_keeps_its_speed_at_every_theta(theta):
+    # the edge velocity is kept within its neighbours' (single_layer.reconstruct): without it
+    # θ = 2 sent films at 570 m/s ahead of the 2 c0 = 6.26 m/s front and took 92 916 steps
+    # instead of about 930 at N = 1000 (PyClaw's Roe solver gives NaN on this problem)
+    initial = {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": 1.0}]}
+    scene = fluid_scene(1000, initial, T_END, numerics={"limiter_theta": theta,
+                                                         "courant": 0.5})
+    result = run(scene)
+    u = result.fields["fluid_layer_velocity"]
+    assert result.status == "completed" and np.isfinite(u).all()
+    assert np.abs(u).max() <= 1.1 * 2.0 * np.sqrt(9.81)
+    # steps: the front speed 2 c0 sets Δt (Cr 0.5, Δx = 2 mm): 0.15 / (0.5 · 0.002 / 6.26)
+    assert result.steps < 1.1 * T_END * 2.0 * np.sqrt(9.81) / (0.5 * 2.0 / 1000)
