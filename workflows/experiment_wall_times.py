@@ -55,7 +55,8 @@ def main() -> None:
     source = args.source.resolve()
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
-        campaign(source, ["he-2022-dry"], Path(tmp) / "warm")  # compile / load the cache
+        # compile (or load numba's cache for) both solver paths outside the timed campaigns
+        campaign(source, ["he-2022-dry", "ceccato-2020"], Path(tmp) / "warm")
         for name in args.cases:
             out = Path(tmp) / name
             wall = campaign(source, [name], out)
@@ -68,8 +69,9 @@ def main() -> None:
             print(f"{args.label} {name}: campaign {wall:.1f} s, its runs "
                   f"{rows[name]['solver_wall_time_s']:.1f} s")
     data = json.loads(args.out.read_text()) if args.out.is_file() else {}
-    data[args.label] = {"source_commit": commit(source), "cases": rows,
-                        "cpu_count": os.cpu_count()}
+    entry = data.get(args.label, {"cases": {}})
+    entry["cases"].update(rows)  # a rerun of some cases keeps the others
+    data[args.label] = entry | {"source_commit": commit(source), "cpu_count": os.cpu_count()}
     tmp = args.out.with_suffix(".tmp")
     tmp.write_text(json.dumps(data, indent=2))
     os.replace(tmp, args.out)
