@@ -68,17 +68,21 @@ def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r
             he = 0.0  # round-off at a drying front
         hn = a0 * h0[j] + a1 * he
         qn = a0 * q0[j] + a1 * qe
-        u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
-        normal = gc_c[j] + kappa_c[j] * u_star * u_star
-        k = 0.0
-        if law == MANNING:
-            if a0 == 0.0:  # first stage: Manning's k from the predictor thickness, kept
-                kf[j] = manning_coefficient(hn, g, p0, h_min)  # for the second stage
-            k = kf[j]
-        # basal friction acts on the velocity relative to the bed (a moving drum wall)
-        u = _friction(law, u_star - u_wall[j], hn, dt_f, normal, g, h_min, k,
-                      p0, p1, p2, p3, p4) + u_wall[j]
-        qn = hn * u
+        if law == NO_FRICTION:
+            if not hn > 0.0:
+                qn = 0.0  # no momentum without mass (what the friction branch gives)
+        else:
+            u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
+            normal = gc_c[j] + kappa_c[j] * u_star * u_star
+            k = 0.0
+            if law == MANNING:
+                if a0 == 0.0:  # first stage: Manning's k from the predictor thickness, kept
+                    kf[j] = manning_coefficient(hn, g, p0, h_min)  # for the second stage
+                k = kf[j]
+            # basal friction acts on the velocity relative to the bed (a moving drum wall)
+            u = _friction(law, u_star - u_wall[j], hn, dt_f, normal, g, h_min, k,
+                          p0, p1, p2, p3, p4) + u_wall[j]
+            qn = hn * u
         h_out[j] = hn
         q_out[j] = qn
         if code == OK:
