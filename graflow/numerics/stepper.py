@@ -42,18 +42,11 @@ def _friction(law, u_star, h, dt, normal, g, h_min, k, p0, p1, p2, p3, p4):
 
 
 @njit(cache=True, error_model="numpy")
-def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c, hoop,
-           u_wall, h_min, g, law, p0, p1, p2, p3, p4, h_out, q_out, kf, bad):
-    """One stage: U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells.
-
-    L is the flux difference plus the gravity source g sinζ h (Eqs. 68, 71); F_τ the
-    implicit friction step over τ, applied to the combined stage value: over Δt after the
-    first stage, over Δt/2 after the second. Friction is thus L-stable (no part of an
-    unrelaxed state survives the Heun average: stopped grains are at rest, steady flows are
-    fixed points) and the hyperbolic part keeps SSP-RK2. Manning's k(h) is evaluated once
-    per step, at the first stage's thickness (``kf``), and reused in the second. Returns a
-    failure code and writes the first offending cell into ``bad[0]``.
-    """
+def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
+                         inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h_out,
+                         q_out, kf, bad):
+    """:func:`update` without friction (no velocity division: a separate loop, so that
+    LLVM vectorises both)."""
     ng = NG
     n = h.shape[0] - 2 * ng
     lam = dt / dx
@@ -68,21 +61,66 @@ def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r
             he = 0.0  # round-off at a drying front
         hn = a0 * h0[j] + a1 * he
         qn = a0 * q0[j] + a1 * qe
-        if law == NO_FRICTION:
-            if not hn > 0.0:
-                qn = 0.0  # no momentum without mass (what the friction branch gives)
-        else:
-            u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
-            normal = gc_c[j] + kappa_c[j] * u_star * u_star
-            k = 0.0
-            if law == MANNING:
-                if a0 == 0.0:  # first stage: Manning's k from the predictor thickness, kept
-                    kf[j] = manning_coefficient(hn, g, p0, h_min)  # for the second stage
-                k = kf[j]
-            # basal friction acts on the velocity relative to the bed (a moving drum wall)
-            u = _friction(law, u_star - u_wall[j], hn, dt_f, normal, g, h_min, k,
-                          p0, p1, p2, p3, p4) + u_wall[j]
-            qn = hn * u
+        if not hn > 0.0:
+            qn = 0.0  # no momentum without mass (what the friction step gives)
+        h_out[j] = hn
+        q_out[j] = qn
+        if code == OK:
+            if he < neg_tol:  # a stage value below round-off: positivity lost
+                code = NEGATIVE_THICKNESS
+                bad[0] = j - ng
+                h_out[j] = he
+            elif not hn >= 0.0:
+                code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
+                bad[0] = j - ng
+            elif qn != qn or abs(qn) == math.inf:
+                code = NAN_MOMENTUM
+                bad[0] = j - ng
+    return code
+
+
+@njit(cache=True, error_model="numpy")
+def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c, hoop,
+           u_wall, h_min, g, law, p0, p1, p2, p3, p4, h_out, q_out, kf, bad):
+    """One stage: U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells.
+
+    L is the flux difference plus the gravity source g sinζ h (Eqs. 68, 71); F_τ the
+    implicit friction step over τ, applied to the combined stage value: over Δt after the
+    first stage, over Δt/2 after the second. Friction is thus L-stable (no part of an
+    unrelaxed state survives the Heun average: stopped grains are at rest, steady flows are
+    fixed points) and the hyperbolic part keeps SSP-RK2. Manning's k(h) is evaluated once
+    per step, at the first stage's thickness (``kf``), and reused in the second. Returns a
+    failure code and writes the first offending cell into ``bad[0]``.
+    """
+    if law == NO_FRICTION:
+        return _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c,
+                                    r_e, inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2,
+                                    p3, p4, h_out, q_out, kf, bad)
+    ng = NG
+    n = h.shape[0] - 2 * ng
+    lam = dt / dx
+    dt_f = a1 * dt
+    neg_tol = -1e-9 * h_min
+    code = OK
+    for j in range(ng, ng + n):
+        he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
+        qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r_c[j]
+              + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
+        if he < 0.0 and he > neg_tol:
+            he = 0.0  # round-off at a drying front
+        hn = a0 * h0[j] + a1 * he
+        qn = a0 * q0[j] + a1 * qe
+        u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
+        normal = gc_c[j] + kappa_c[j] * u_star * u_star
+        k = 0.0
+        if law == MANNING:
+            if a0 == 0.0:  # first stage: Manning's k from the predictor thickness, kept
+                kf[j] = manning_coefficient(hn, g, p0, h_min)  # for the second stage
+            k = kf[j]
+        # basal friction acts on the velocity relative to the bed (a moving drum wall)
+        u = _friction(law, u_star - u_wall[j], hn, dt_f, normal, g, h_min, k,
+                      p0, p1, p2, p3, p4) + u_wall[j]
+        qn = hn * u
         h_out[j] = hn
         q_out[j] = qn
         if code == OK:
@@ -217,7 +255,8 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
             if t + dt > t_end - 1e-12 * dt:
                 dt = t_end - t
         code, dt, out = _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c,
-                                gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, left, right, dx, theta, courant, h_min, g, law, p0, p1, p2,
+                                gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall,
+                                left, right, dx, theta, courant, h_min, g, law, p0, p1, p2,
                                 p3, p4, static_faces, t, t_end, stages, max_halvings, a, dt,
                                 bad)
         halvings = 0
