@@ -21,7 +21,6 @@ same work per cell.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -30,6 +29,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from graflow.campaign.files import write_json
 from graflow._version import __version__
 from graflow.schemas import parse_scene
 from graflow.solver import run
@@ -161,10 +161,7 @@ def main() -> None:
            "numba_num_threads": numba.config.NUMBA_NUM_THREADS,
            "definition": "cells * 2 RK stages * steps / wall time, compile excluded, best of "
                          f"{args.repeat}", "results": rows}
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(out, indent=2))
-    os.replace(tmp, args.out)
+    write_json(args.out, out)
     print(f"wrote {args.out}")
 
 

@@ -13,14 +13,13 @@ Writes ``workflows/results/courant_study.json``.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 
 from experiments import REGISTRY
+from graflow.campaign.files import write_json
 from graflow.solver import run
 
 THICK = ("grain_layer_thickness", "fluid_layer_thickness", "mixture_layer_thickness")
@@ -77,10 +76,7 @@ def main() -> None:
                         default=Path(__file__).parent / "results" / "courant_study.json")
     args = parser.parse_args()
     results = [study(*spec.split(":")) for spec in args.cases]
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(results, indent=2))
-    os.replace(tmp, args.out)
+    write_json(args.out, results)
     print(f"wrote {args.out}")
 
 

@@ -13,14 +13,13 @@ the largest change of the mixture thickness and of the total thickness over the 
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 
 from experiments import REGISTRY
+from graflow.campaign.files import write_json
 from graflow.solver import run
 
 DEFAULT_RUNS = ("200:0.4", "200:0.2", "200:0.1", "200:0.05", "400:0.4", "800:0.4")
@@ -69,11 +68,8 @@ def main() -> None:
               f" change over 10 s: mixture {row['max_change_mixture_10s_m'] * 1e3:.1f} mm, "
               f"total {row['max_change_total_10s_m'] * 1e3:.1f} mm "
               f"({row['steps']} steps, {row['wall_time_s']:.0f} s)")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"case": "leonardi-2015-drum", "run": "fast",
-                               "end_time_s": args.end, "runs": rows}, indent=2))
-    os.replace(tmp, args.out)
+    write_json(args.out, {"case": "leonardi-2015-drum", "run": "fast", "end_time_s": args.end,
+                          "runs": rows})
     print(f"wrote {args.out}")
 
 

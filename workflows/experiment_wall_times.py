@@ -23,6 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from graflow.campaign.files import write_json
+
 CASES = ("ceccato-2020", "he-2022-dry", "he-2022-immersed-fine", "he-2022-immersed-coarse",
          "taylor-noonan-2022-dry", "taylor-noonan-2022-saturated", "leonardi-2015-drum",
          "webb-2024")
@@ -72,9 +74,7 @@ def main() -> None:
     entry = data.get(args.label, {"cases": {}})
     entry["cases"].update(rows)  # a rerun of some cases keeps the others
     data[args.label] = entry | {"source_commit": commit(source), "cpu_count": os.cpu_count()}
-    tmp = args.out.with_suffix(".tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    os.replace(tmp, args.out)
+    write_json(args.out, data)
     print(f"wrote {args.out}")
 
 
