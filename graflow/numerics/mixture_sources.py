@@ -8,10 +8,11 @@
 - then, on the Heun-combined value, over a1·Δt (the stiff part): :func:`settle_dilute_mixture`
   and :func:`mix_pure_layers` (a grain-free mixture settles; pure fluid meeting pure grains
   fills their pores — the open point of model-notes: a rule that conserves each phase),
-  :func:`drag_step` (Darcy drag, exact exponential relaxation, Eqs. 7, 49–50) and
   :func:`layer_friction` (inter-layer friction, Eqs. 48–49 with μ^i from Eq. 84 and 57–59;
   basal friction, Eq. 49/64 with μ(Iv) Eq. 86 or Coulomb; Manning Eq. 87; the pure layers as
-  in the single-medium paths; the coupled stopping rule of Appendix E).
+  in the single-medium paths; the coupled stopping rule of Appendix E), the Darcy drag
+  (Eqs. 7, 49–50) solved by backward Euler together with the mixture's basal friction
+  (:func:`graflow.physics.mixture.implicit_drag_share`).
 """
 
 import math
@@ -20,7 +21,7 @@ from numba import njit
 
 from graflow.numerics import mixture_params as P
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
-from graflow.physics.mixture import (bulk_velocity, drag_coefficient, drag_relaxation,
+from graflow.physics.mixture import (bulk_velocity, drag_per_area, implicit_drag_share,
                                      mu_iv_velocity)
 
 COULOMB, MU_I = 2, 3
@@ -132,20 +133,6 @@ def mass_transfer(e, s_rate, dt, phi_g, phi_max):
     return moved
 
 
-@njit(cache=True, error_model="numpy")
-def drag_step(e, dt, p):
-    """Darcy drag between the mixture phases, integrated exactly over dt (A-stable)."""
-    hs, hw = e[4], e[6]
-    if hs <= 0.0 or hw <= 0.0:
-        return
-    hm = hs + hw
-    cd = drag_coefficient(hs / hm, p[P.ETA], p[P.DIAM])
-    us, uw = drag_relaxation(_vel(hs, e[5]), _vel(hw, e[7]), p[P.RHO_S] * hs,
-                             p[P.RHO_F] * hw, cd * hm, dt)
-    e[5] = hs * us
-    e[7] = hw * uw
-
-
 @njit(cache=True, inline="always", error_model="numpy")
 def _hyperbolic_slip(w, gc, rho_upper, rho_lower, h_total):
     """Bound the slip between an upper layer and the mixture by the internal wave speed
@@ -183,7 +170,7 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     hm = hs + hw
     ug, uf, us, uw = _vel(hg, e[1]), _vel(hf, e[3]), _vel(hs, e[5]), _vel(hw, e[7])
     mixture = hm > h_min
-    gamma = p[P.RHO_F] / p[P.RHO_S]
+    gamma = p[P.GAMMA]
     locked = False
     if mixture and hg > 0.0:
         # under-saturated interface (Eqs. 48-49, 84): relative velocity w = ug - us
@@ -211,25 +198,44 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
         uf -= impulse / m1
         uw += impulse / (p[P.RHO_F] * hm)
         us += impulse / (p[P.RHO_S] * hm)
+    if hw > 0.0 and k_mix > 0.0:
+        uw = manning_velocity(uw - u_wall, dt, k_mix) + u_wall
     if hs > 0.0:
         # basal friction of the mixture grains (Eq. 49/64), the upper grains' weight included
-        # (model-notes 7); with the grain layer locked to it both decelerate together
-        load = (p_b / p[P.RHO_S] + kappa * hs * (us * us - gamma * uw * uw)
+        # (model-notes 7); with the grain layer locked to it both decelerate together.
+        # Solved with the Darcy drag as one backward-Euler step: the grains carry the
+        # coupled fluid mass c = s m^f (physics.mixture.implicit_drag_share), the friction
+        # acts on (mass ū^s + c ū^f)/(mass + c) with the load per mass + c, then the fluid
+        # follows, ū^f' = ū^f + s (ū^s' − ū^f)
+        inv_rho_s = p[P.INV_RHO_S]
+        load = (p_b * inv_rho_s + kappa * hs * (us * us - gamma * uw * uw)
                 + phi_g * hg * (gc + kappa * ug * ug))
         mass = hs + (phi_g * hg if locked else 0.0)
+        mf = p[P.RHO_F] * hw
+        share = 0.0
+        if hw > 0.0:
+            share = implicit_drag_share(dt * drag_per_area(hs, hw, p[P.DRAG_K]), mf)
+        c = share * mf * inv_rho_s  # in grain volume per area, as mass
+        # divided, not multiplied by 1/(mass + c): a subnormal film (hs ~ 1e-309) would give
+        # 1/(mass + c) = inf and 0 · inf = NaN (tests/verification/test_two_phase.py, pores)
+        m_tot = mass + c
+        u_star = (mass * us + c * uw) / m_tot
         if load > 0.0:
             if int(p[P.MIX_LAW]) == COULOMB:
-                us = coulomb_velocity(us - u_wall, dt, load / mass, p[P.MIX_P0]) + u_wall
+                us = coulomb_velocity(u_star - u_wall, dt, load / m_tot,
+                                      p[P.MIX_P0]) + u_wall
             else:
                 # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h^m (Eq. 85) and p the whole normal stress
                 # the grain contacts carry (ρ^s · load), so that μ p stays finite as p → 0
                 c_v = 3.0 * p[P.ETA] / (max(hm, h_min) * p[P.RHO_S] * load)
-                us = mu_iv_velocity(us - u_wall, dt, load / mass, c_v, p[P.MIX_P0],
+                us = mu_iv_velocity(u_star - u_wall, dt, load / m_tot, c_v, p[P.MIX_P0],
                                     p[P.MIX_P1], p[P.MIX_P2], p[P.PHI_C]) + u_wall
+        else:
+            us = u_star
+        if share > 0.0:
+            uw += (us - uw) * share
         if locked:
             ug = us
-    if hw > 0.0 and k_mix > 0.0:
-        uw = manning_velocity(uw - u_wall, dt, k_mix) + u_wall
     if not mixture:  # basal friction relative to the (moving) bed
         if hg > 0.0:
             normal = gc + kappa * ug * ug

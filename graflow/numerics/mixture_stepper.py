@@ -20,7 +20,7 @@ from graflow.numerics import mixture_params as P
 from graflow.numerics.boundary import NG
 from graflow.numerics.multilayer import fill_ghosts_stack, fluxes_stack, reconstruct_stack
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
-from graflow.numerics.mixture_sources import (drag_step, layer_friction, mass_transfer,
+from graflow.numerics.mixture_sources import (layer_friction, mass_transfer,
                                               mix_pure_layers, settle_dilute_mixture)
 from graflow.physics.friction import manning_coefficient
 from graflow.physics.mixture import basal_particle_pressure
@@ -36,9 +36,21 @@ def _vel(h, q):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _phi_s(U, j, fallback):
+def _phi_s(U, j):
+    """φ^s of cell j's mixture, −1 where it holds none (the caller substitutes its own)."""
     hm = U[4, j] + U[6, j]
-    return U[4, j] / hm if hm > 0.0 else fallback
+    return U[4, j] / hm if hm > 0.0 else -1.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _finite_and_non_negative(V, j):
+    """Cheap screen of a cell's 8 rows: all finite and all thicknesses ≥ 0 (NaN and ±inf
+    propagate into the sum; a sum that overflows only sends the cell to the full check)."""
+    total = 0.0
+    for r in range(ROWS):
+        total += V[r, j]
+    thinnest = min(min(V[0, j], V[2, j]), min(V[4, j], V[6, j]))
+    return total - total == 0.0 and thinnest >= 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -53,19 +65,27 @@ def pressure_and_dilatancy(hm, phi_s, us, gc, p):
 def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta, p,
                  Uout, kf, e, bad):
     """One stage U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells (L: fluxes,
-    gravity, non-conservative products, mass transfer; F: pore filling, drag, friction);
+    gravity, non-conservative products, mass transfer; F: settling, pore filling, friction
+    with the drag solved jointly with the mixture's basal friction, backward Euler);
     returns a failure code (first offending cell and row in ``bad``)."""
     ng = NG
     n = U.shape[1] - 2 * ng
     lam = dt / dx
+    inv_dx = 1.0 / dx
     dt_f = a1 * dt
     h_min = p[P.H_MIN]
     phi_g = p[P.PHI_G]
-    gamma = p[P.RHO_F] / p[P.RHO_S]
+    gamma = p[P.GAMMA]
     neg_tol = -1e-9 * h_min
     code = OK
     neg_value = 0.0
+    # φ^s of the cells j − 1, j (rolled along the loop: one division per cell)
+    phi_next = _phi_s(U, ng - 1)
+    phi_here = _phi_s(U, ng)
     for j in range(ng, ng + n):
+        phi_left, phi = phi_next, phi_here
+        phi_right = _phi_s(U, j + 1)
+        phi_next, phi_here = phi, phi_right
         w_out, w_in, inv_r = geo[0, j + 1], geo[0, j], geo[1, j]
         for r in range(ROWS):
             e[r] = U[r, j] - lam * (w_out * H[r, j] - w_in * H[r, j - 1]) * inv_r
@@ -84,33 +104,35 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
         p_b = 0.0
         s_rate = 0.0
         if hm > h_min:
-            phi = hs / hm
-            dphi = limited_difference(_phi_s(U, j - 1, phi), phi, _phi_s(U, j + 1, phi),
-                                      theta) / dx
+            # an empty neighbour counts as this cell's φ^s
+            dphi = limited_difference(phi_left if phi_left >= 0.0 else phi, phi,
+                                      phi_right if phi_right >= 0.0 else phi, theta) * inv_dx
             e[5] += dt * 0.5 * gamma * hm * hm * gc * dphi
             e[7] -= dt * 0.5 * hm * hm * gc * dphi
             if hg > h_min or hf > h_min:
-                dhm = (UR[4, j] + UR[6, j] - UL[4, j] - UL[6, j]) / dx
+                dhm = (UR[4, j] + UR[6, j] - UL[4, j] - UL[6, j]) * inv_dx
             if hg > h_min:
                 e[1] -= dt * hg * gc * dhm
                 dload = limited_difference(U[0, j - 1] * gc_c[j - 1], hg * gc,
-                                           U[0, j + 1] * gc_c[j + 1], theta) / dx
+                                           U[0, j + 1] * gc_c[j + 1], theta) * inv_dx
                 e[5] -= dt * hm * phi_g * dload
             if hf > h_min:
                 e[3] -= dt * hf * gc * dhm
                 dload = limited_difference(U[2, j - 1] * gc_c[j - 1], hf * gc,
-                                           U[2, j + 1] * gc_c[j + 1], theta) / dx
+                                           U[2, j + 1] * gc_c[j + 1], theta) * inv_dx
                 e[7] -= dt * hw * dload
                 e[5] -= dt * gamma * hs * dload
-            us = _vel(hs, U[5, j])
+            # shear across the mixture is relative to the bed, which moves in a drum (as the
+            # basal friction, numerics.mixture_sources.layer_friction)
+            us = _vel(hs, U[5, j]) - geo[3, j]
             p_b, tan_psi, _ = pressure_and_dilatancy(hm, phi, us, gc, p)
-            s_rate = hm * (3.0 * abs(us) / hm) * tan_psi  # h^m γ̇ tanψ, Eq. 85
+            s_rate = 3.0 * abs(us) * tan_psi  # h^m γ̇ tanψ with γ̇ = 3|ū^s|/h^m, Eq. 85
         elif hs > 0.0:
             # a mixture film below h_min: no dilatancy, but its grains keep the friction of
             # their buoyant weight (Eq. 79), as a pure-grain film keeps its own
             p_b = max((p[P.RHO_S] - p[P.RHO_F]) * hs * gc, 0.0)
         if hw > 0.0:
-            s_rate -= (R[j] - R[j - 1]) / dx  # − ∂x(h^m φ^f (ū^s − ū^f))
+            s_rate -= (R[j] - R[j - 1]) * inv_dx  # − ∂x(h^m φ^f (ū^s − ū^f))
         for r in range(0, ROWS, 2):
             if e[r] < 0.0:
                 if e[r] > neg_tol:
@@ -135,7 +157,6 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             continue
         settle_dilute_mixture(e, p[P.PHI_SETTLE], phi_g)
         mix_pure_layers(e, phi_g)
-        drag_step(e, dt_f, p)
         if a0 == 0.0 and p[P.MANNING] > 0.0:  # Manning's k from the first stage, kept
             kf[0, j] = manning_coefficient(e[2], p[P.G], p[P.MANNING], h_min) if e[2] > 0.0 else 0.0
             hm_e = e[4] + e[6]
@@ -147,7 +168,7 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             Uout[r, j] = e[r]
         if code != OK and bad[0] == j - ng:
             Uout[bad[2], j] = neg_value  # the Euler-stage value that failed the check
-        elif code == OK:
+        elif code == OK and not _finite_and_non_negative(Uout, j):
             for r in range(ROWS):
                 v = Uout[r, j]
                 if v != v or abs(v) == math.inf:
@@ -307,10 +328,11 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
 
 
 @njit(cache=True, error_model="numpy")
-def diagnostics(U, gc_c, p, ng, p_b, p_e, regime):
+def diagnostics(U, gc_c, u_wall, p, ng, p_b, p_e, regime):
     """Particle basal pressure, excess pore pressure and flow regime of every interior cell
     (regime codes: 0 empty, 1 pure grains, 2 pure fluid, 3 saturated mixture,
-    4 under-saturated, 5 over-saturated; a layer is present where it is thicker than h_min)."""
+    4 under-saturated, 5 over-saturated; a layer is present where it is thicker than h_min);
+    the shear is taken relative to the bed velocity ``u_wall``, as in :func:`update_stack`."""
     n = U.shape[1] - 2 * ng
     h_min = p[P.H_MIN]
     for i in range(n):
@@ -321,7 +343,8 @@ def diagnostics(U, gc_c, p, ng, p_b, p_e, regime):
         p_e[i] = 0.0
         if hm > h_min:
             p_b[i], _, p_e[i] = pressure_and_dilatancy(
-                hm, hs / hm, desingularised_velocity(hs, U[5, j], h_min), gc_c[j], p)
+                hm, hs / hm, desingularised_velocity(hs, U[5, j], h_min) - u_wall[j], gc_c[j],
+                p)
             regime[i] = 4 if hg > h_min else (5 if hf > h_min else 3)
         elif hg > h_min:
             regime[i] = 1

@@ -36,24 +36,32 @@ def drag_coefficient(phi_s, eta, d):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def drag_relaxation(us, uf, ms, mf, cdh, dt):
-    """Exact solution over ``dt`` of the drag exchange alone (Eq. 6; drag terms of Eqs. 62–65):
-    ms dū^s/dt = cdh (ū^f − ū^s), mf dū^f/dt = −cdh (ū^f − ū^s).
+def drag_per_area(hs, hw, drag_k):
+    """C^d h^m [kg m-2 s-1] from the phase thicknesses h^m φ^s = ``hs`` and h^m φ^f = ``hw``
+    [m]: with ``drag_k`` = 150 η/d², C^d h^m = drag_k (φ^s)² h^m/φ^f = drag_k hs²/hw (Eq. 7,
+    as :func:`drag_coefficient`, one division); inf for hw = 0 (no fluid to drag)."""
+    return drag_k * hs * hs / hw
 
-    ``ms`` = ρ^s* h φ^s, ``mf`` = ρ^f* h φ^f [kg m-2]; ``cdh`` = C^d h [kg m-2 s-1]. The total
-    momentum ms ū^s + mf ū^f is conserved and the slip ū^f − ū^s decays as exp(−λ dt) with
-    λ = cdh (1/ms + 1/mf). Written as increments, ū^s += (mf/M) Δ (1 − e^{−λdt}) with
-    M = ms + mf, Δ = ū^f − ū^s, and 1 − e^{−λdt} = −expm1(−λdt): accurate for small λ dt,
-    exact limit (the common velocity) for λ dt → ∞, stable for every dt ≥ 0.
-    A phase with ms ≤ 0 or mf ≤ 0 (absent) leaves both velocities unchanged.
-    """
-    if ms <= 0.0 or mf <= 0.0 or cdh <= 0.0 or dt <= 0.0:
-        return us, uf
-    lam_dt = cdh * (1.0 / ms + 1.0 / mf) * dt
-    one_minus_decay = -math.expm1(-lam_dt)  # 1 − exp(−λ dt) ∈ [0, 1]
-    total = ms + mf
-    slip_change = (uf - us) * one_minus_decay
-    return us + (mf / total) * slip_change, uf - (ms / total) * slip_change
+
+@njit(cache=True, inline="always", error_model="numpy")
+def implicit_drag_share(cdh_dt, mf):
+    """Backward-Euler drag (Eq. 6 over Δt, implicit in both velocities): share
+    s = Δt C^d h/(m^f + Δt C^d h) ∈ [0, 1] of the slip the fluid gives up.
+
+    Eliminating ū^f' = (m^f ū^f + Δt C^d h ū^s')/(m^f + Δt C^d h) = ū^f + s (ū^s' − ū^f) from
+    the grains' equation leaves them carrying the coupled fluid mass s m^f: with no other
+    force ū^s' = (m^s ū^s + s m^f ū^f)/(m^s + s m^f), and the slip decays by 1/(1 + λΔt),
+    λ = C^d h (1/m^s + 1/m^f). A basal friction solved with it acts on that combined velocity
+    with its load per m^s + s m^f (numerics.mixture_sources.layer_friction): drag and
+    friction are then one backward-Euler step, whose fixed point under a steady forcing is
+    the exact equilibrium slip at any λΔt (docs/two-phase.md, Section 9). ``cdh_dt`` = Δt C^d h
+    [kg m-2], ``mf`` = ρ^f* h φ^f [kg m-2]; 0 where there is no drag, → 1 for a stiff one
+    (also for cdh_dt = inf)."""
+    if cdh_dt <= 0.0:
+        return 0.0
+    if cdh_dt == np.inf:
+        return 1.0
+    return cdh_dt / (mf + cdh_dt)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -154,10 +162,13 @@ def mu_iv_velocity(u_star, dt, load, c_v, mu1, mu2, i0, phi_c):
     slope at v = 0, which ruins Newton in v when the root is small (large c_v, p_b → 0), so the
     root is sought in s = √v, where the equation is smooth:
     g(s) = (1 + a c_v) s² + (5/2) φ^c a √c_v s + a (μ2 − μ1) c_v s²/(I0 + c_v s²) − r = 0,
-    r = |u*| − a μ1. The last term lies in [0, a (μ2 − μ1)), so the two quadratics without it
-    (with r and with r − a (μ2 − μ1)) bracket the root; safeguarded Newton from the upper end
-    (bisection where a step leaves the bracket) stops at |Δs| ≤ 1e-14 s or after 60
-    iterations, a residual ≲ 1e-13 |u*|. The sign of u* is kept (never reverses).
+    r = |u*| − a μ1. The last term lies in [0, a (μ2 − μ1)), so the root of the quadratic without
+    it bounds the root from above, and g(0) = −r < 0; safeguarded Newton from the upper end
+    (bisection where a step leaves the bracket) stops after a Newton step |Δs| ≤ 1e-8 s
+    (quadratic convergence: the root is then exact to ~1e-14 relative; two iterations for
+    most cells, where the former |Δs| ≤ 1e-14 s took 4.6 on average and up to 40 when
+    round-off kept Δs above it), after a bisection step |Δs| ≤ 1e-14 s, or after 60
+    iterations; a residual ≲ 1e-13 |u*|. The sign of u* is kept (never reverses).
     An infinite c_v (p_b = 0) stops the grains.
     """
     if load <= 0.0:
@@ -174,28 +185,34 @@ def mu_iv_velocity(u_star, dt, load, c_v, mu1, mu2, i0, phi_c):
     dmu = a * (mu2 - mu1)
     qa = 1.0 + a * c_v
     qb = 2.5 * phi_c * a * math.sqrt(c_v)
-    s1 = _sqrt_root(qa, qb, r)
-    s2 = _sqrt_root(qa, qb, r - dmu)
-    lo = min(s1, s2)
-    hi = max(s1, s2)
+    # bracket: g(0) = −r < 0 and g ≥ 0 at the root of the quadratic without the middle term
+    # (the bracket's lower end is 0, not the root with r − dmu: one square root less; Newton
+    # from the upper end stays inside in practice, and bisection of a larger bracket only
+    # costs iterations where it does not)
+    hi = _sqrt_root(qa, qb, r)
+    lo = 0.0
     s = hi
     for _ in range(60):
         iv = c_v * s * s
-        den = i0 + iv
-        g = qa * s * s + qb * s + dmu * iv / den - r
+        inv_den = 1.0 / (i0 + iv)
+        g = qa * s * s + qb * s + dmu * iv * inv_den - r
         if g == 0.0:
             break
         if g > 0.0:
             hi = s
         else:
             lo = s
-        gp = 2.0 * qa * s + qb + 2.0 * dmu * c_v * s * i0 / (den * den)
+        gp = 2.0 * qa * s + qb + 2.0 * dmu * c_v * s * i0 * inv_den * inv_den
         s_new = s - g / gp
-        if not (lo < s_new < hi):
+        newton = lo < s_new < hi
+        if not newton:
             s_new = 0.5 * (lo + hi)
         ds = s_new - s
         s = s_new
-        if abs(ds) <= 1e-14 * s:
+        # a Newton step of relative size δ leaves a relative error ≈ K s δ² (quadratic
+        # convergence, K s = s g''/2g' ≲ 60 here): δ ≤ 1e-8 is converged to round-off; a
+        # bisection step is only as good as the bracket
+        if abs(ds) <= (1e-8 if newton else 1e-14) * s:
             break
     return math.copysign(s * s, u_star)
 

@@ -160,19 +160,27 @@ def test_step_halving_carries_courant_one_through_a_torn_layer():
 
 
 def test_two_phase_failure_reports_the_negative_value_that_stopped_it():
-    # Cr 0.9 without the step-halving retry: a first stage empties a fluid cell beyond what
-    # it holds; the diagnostic names that (negative) Euler-stage value, not what the later
-    # source steps made of it
+    # a saturated mixture torn apart by opposite velocities (±8 m/s, both phases) at Cr 0.9
+    # with the least diffusive limiter and without the step-halving retry: a first stage
+    # empties a cell beyond what it holds; the diagnostic names that (negative) Euler-stage
+    # value, not what the later source steps made of it. (The previous trigger, a mixture
+    # box at rest at Cr 0.9, no longer fails since drag and basal friction are solved
+    # together, issue 4.)
+    vel = {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": -8.0},
+                      {"kind": "box", "start": 0, "end": 1, "value": 8.0}]}
     scene = parse_scene({
-        "domain": {"length": 2.0, "cells": 80, "left": "wall", "right": "wall"},
+        "domain": {"origin": -1.0, "length": 2.0, "cells": 200, "left": "outflow",
+                   "right": "outflow"},
         "bed": {"kind": "constant", "inclination": 0.0},
         "fluid": {"density": 1000.0, "viscosity": 1e-3, "manning_n": 0.01},
         "grains": {"diameter": 1e-3, "density": 2650.0, "volume_fraction": 0.6,
                    "rheology": {"kind": "mu_i", "mu1": 0.38, "mu2": 0.64}},
         "initial": {"mixture_layer": {"thickness": {"shapes": [
-            {"kind": "box", "start": 0.1, "end": 0.5, "value": 0.1}]},
-            "solid_volume_fraction": {"background": 0.585}}},
-        "numerics": {"end_time": 1.0, "courant": 0.9, "max_step_halvings": 0}})
+            {"kind": "box", "start": -0.2, "end": 0.2, "value": 0.05}]},
+            "solid_volume_fraction": {"background": 0.585}, "grain_velocity": vel,
+            "fluid_velocity": vel}},
+        "numerics": {"end_time": 0.15, "output_interval": 0.002, "courant": 0.9,
+                     "limiter_theta": 2.0, "max_step_halvings": 0}})
     r = run(scene)
     assert r.status == "failed"
     assert r.failure.variable.endswith("thickness") or "volume" in r.failure.variable

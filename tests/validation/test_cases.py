@@ -35,11 +35,13 @@ EXPECTED = {
     "water_fronts_match": False, "beads_4mm_fronts_match": False,
     "beads_8mm_fronts_match": False,
     "beads_4mm_fluid_front_leads": True, "beads_8mm_fluid_front_leads": True,
-    # the drum at the coarse test resolution (120 cells): the slow drum is steady by 300 s
-    # with an over-saturated front but a pure-grain (not under-saturated) rear; the fast one
-    # is not steady by 300 s and its front is over-saturated, not under-saturated. Its
-    # profile is longer and thinner here (at 400 cells it is longer but not thinner)
-    "slow_steady": True, "slow_regimes": False, "fast_steady": False,
+    # the drum at the coarse test resolution (120 cells): both drums are steady by 300 s
+    # (since issue 4's joint drag–friction step and wall-relative shear rate; the fast one
+    # kept surging before), the slow one with an over-saturated front and an under-saturated
+    # rear; the fast drum's front is over-saturated with a little under-saturated mixture and
+    # its middle under-saturated, not over-saturated (Fig. 11b): not reproduced. Its profile
+    # is longer and thinner (also at the case's 400 cells)
+    "slow_steady": True, "slow_regimes": True, "fast_steady": True,
     "fast_regimes": False, "fast_longer_and_thinner": True,
 }
 

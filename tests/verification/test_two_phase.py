@@ -34,11 +34,19 @@ def test_one_medium_through_the_two_phase_path_equals_the_single_path(case):
                                               "value": 0.2}]}, 0.5, rheo,
                             bed={"kind": "constant", "inclination": 30.0},
                             domain={"left": "wall"}, numerics={"output_interval": 0.1})
-    single, stacked = run(scene), run_two_phase(scene)
+    single, stacked = _run(scene), run_two_phase(scene)
     assert single.steps == stacked.steps
     for name, value in single.fields.items():
         scale = max(np.abs(value).max(), 1.0)
         assert np.abs(stacked.fields[name] - value).max() <= 1e-12 * scale, name
+
+
+def _run(scene):
+    """run() that insists on completion: a failed run keeps its last good state, which can
+    pass conservation and shape checks by accident (it hid a NaN in the pore-filling test)."""
+    result = run(scene)
+    assert result.status == "completed", result.failure
+    return result
 
 
 def test_mixture_alone_equals_mixture_with_empty_upper_layers():
@@ -52,7 +60,7 @@ def test_mixture_alone_equals_mixture_with_empty_upper_layers():
     with_layers = {**base, "initial": {**base["initial"],
                                        "grain_layer": {"thickness": {"background": 0.0}},
                                        "fluid_layer": {"thickness": {"background": 0.0}}}}
-    a, b = run(parse_scene(base)), run(parse_scene(with_layers))
+    a, b = _run(parse_scene(base)), _run(parse_scene(with_layers))
     for name in a.fields:
         np.testing.assert_array_equal(a.fields[name], b.fields[name])
 
@@ -97,8 +105,8 @@ def test_uniform_layer_matches_ode_of_own_closures(phi0, report):
     # The splitting is first order in Δt (observed below); Richardson extrapolation of the
     # two finest runs removes that term, and the extrapolated solution must agree with the
     # unsplit ODE to 1e-6 (velocities in m/s, thicknesses in m, φ^s).
-    runs = [_series(run(_uniform(phi0, length))) for length in LENGTHS]
-    times = run(_uniform(phi0, LENGTHS[0])).times
+    runs = [_series(_run(_uniform(phi0, length))) for length in LENGTHS]
+    times = _run(_uniform(phi0, LENGTHS[0])).times
     exact = _oracle(phi0, times)
     for key in ("us", "uf", "phi", "hg", "hpf"):
         errors = [np.abs(r[key] - exact[key]).max() for r in runs]
@@ -107,12 +115,20 @@ def test_uniform_layer_matches_ode_of_own_closures(phi0, report):
         report(f"uniform_phi{phi0}_{key}_errors", [float(f"{e:.3g}") for e in errors]
                + [float(f"{err:.2g}")])
         assert err < 1e-6, (key, errors, err)
-        if errors[0] > 1e-9:
-            assert errors[1] < 0.6 * errors[0] and errors[2] < 0.6 * errors[1], (key, errors)
+        # first order: each halving of Δt cuts an error that is still first-order dominated
+        # to about a half (≤ 0.6); an error already below 1e-7, a tenth of the accuracy
+        # asked of the extrapolation, may be dominated by higher-order terms and only has to
+        # shrink (with drag and basal friction solved together the φ error of the loose
+        # layer is ~1e-7 and halves only from the second refinement on: 0.63, 0.55)
+        for coarse, fine in zip(errors, errors[1:]):
+            if coarse > 1e-7:
+                assert fine < 0.6 * coarse, (key, errors)
+            elif coarse > 1e-9:
+                assert fine < coarse, (key, errors)
 
 
 def test_dense_layer_dilates_and_loose_layer_compacts():
-    dense, loose = (_series(run(_uniform(phi, 0.01))) for phi in (0.62, 0.55))
+    dense, loose = (_series(_run(_uniform(phi, 0.01))) for phi in (0.62, 0.55))
     # dense (φ^s0 > φ^c = 0.585): negative excess pore pressure, grains rise into a pure
     # grain layer, delayed start (slower than the loose layer), φ^s decreases
     assert dense["pe"][1] < 0 and dense["hg"][-1] > 1e-3 and dense["hpf"].max() == 0
@@ -137,15 +153,21 @@ def test_drag_relaxation_does_not_depend_on_the_courant_number():
                                           "grain_velocity": {"background": 1.0},
                                           "fluid_velocity": {"background": 2.0}}},
             "numerics": {"end_time": 0.01, "courant": cr, "output_times": [0, 0.001, 0.01]}})
-    a, b = (run(scene(cr)).fields for cr in (0.05, 0.5))
+    a, b = (_run(scene(cr)).fields for cr in (0.05, 0.5))
     us_a, uf_a = a["mixture_layer_grain_velocity"][-1, 0], a["mixture_layer_fluid_velocity"][-1, 0]
     us_b, uf_b = b["mixture_layer_grain_velocity"][-1, 0], b["mixture_layer_fluid_velocity"][-1, 0]
-    # relaxed from 1 m/s to the slip the grains' basal friction sustains against the drag
-    # (friction and drag are split, so it is of order μ g Δt: 1e-4 to 3e-3 m/s here)
-    assert abs(uf_a - us_a) < 3e-3 and abs(uf_b - us_b) < 3e-3
+    # relaxed from 1 m/s to the slip the grains' basal friction sustains against the drag,
+    # a/λ (a: the friction's deceleration of the grains; 5.6e-5 m/s here). Drag and friction
+    # are one backward-Euler step, whose fixed point is that slip at any Δt: the same at both
+    # Courant numbers (measured 5.64670e-5 / 5.64676e-5 m/s; 1e-3 relative allows for the
+    # slow change of a as the grains decelerate). With drag and friction split, the slip was
+    # of order μ g Δt instead (1e-4 to 3e-3 m/s, issue 4)
+    slip_a, slip_b = uf_a - us_a, uf_b - us_b
+    assert 0.0 < slip_a < 1e-4 and abs(slip_b - slip_a) < 1e-3 * slip_a
     # momentum exchange exact: the common velocity (ρs φ us + ρf φf uf)/(ρs φ + ρf φf) = 1.21,
-    # less the basal friction over 0.01 s, the same at both Courant numbers (to 1e-3)
-    assert abs(us_a - us_b) < 1e-3 * us_a
+    # less the basal friction over 0.01 s, the same at both Courant numbers (measured 1.1e-6
+    # relative apart; 1e-5 allows for the first-order splitting of gravity and friction)
+    assert abs(us_a - us_b) < 1e-5 * us_a
 
 
 # --- conservation and transitions ---------------------------------------------------------
@@ -177,20 +199,20 @@ REGIME = {"empty": 0, "pure_grains": 1, "pure_fluid": 2, "saturated_mixture": 3,
 
 @pytest.mark.parametrize("phi", [0.62, 0.55])
 def test_column_collapse_conserves_both_phases(phi):
-    r = run(_column(phi))
+    r = _run(_column(phi))
     grains, fluid = _volumes(r)
     assert np.abs(grains / grains[0] - 1).max() < 1e-12
     assert np.abs(fluid / fluid[0] - 1).max() < 1e-12
 
 
 def test_dense_column_forms_a_pure_grain_upper_layer():
-    r = run(_column(0.62))
+    r = _run(_column(0.62))
     assert (r.fields["flow_regime"] == REGIME["under_saturated"]).any()
     assert r.fields["grain_layer_thickness"].max() > 1e-3
 
 
 def test_loose_column_forms_a_water_layer():
-    r = run(_column(0.55))
+    r = _run(_column(0.55))
     assert (r.fields["flow_regime"] == REGIME["over_saturated"]).any()
     assert r.fields["fluid_layer_thickness"].max() > 1e-4
 
@@ -205,7 +227,8 @@ def test_water_reaching_dry_grains_fills_their_pores():
                         "grain_layer": {"thickness": {"shapes": [
                             {"kind": "box", "start": 0.5, "end": 0.8, "value": 0.02}]}}},
             "numerics": {"end_time": 1.0, "output_interval": 0.1}}
-    r = run(parse_scene(data))
+    r = _run(parse_scene(data))
+    assert r.status == "completed", r.failure
     grains, fluid = _volumes(r)
     assert np.abs(grains / grains[0] - 1).max() < 1e-12
     assert np.abs(fluid / fluid[0] - 1).max() < 1e-12
@@ -226,7 +249,7 @@ def test_water_drains_from_a_resting_deposit_and_runs_ahead():
                                           "value": 0.05}]},
                 "solid_volume_fraction": {"background": 0.585}}},
             "numerics": {"end_time": 1.0, "output_interval": 0.5}}
-    r = run(parse_scene(data))
+    r = _run(parse_scene(data))
     f = r.fields
     grains, fluid = _volumes(r)
     assert np.abs(grains / grains[0] - 1).max() < 1e-12

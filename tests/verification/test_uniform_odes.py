@@ -4,10 +4,13 @@ compared with an independent solution of that ODE (closed form or scipy's solve_
 rtol 1e-11).
 """
 
+import math
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from graflow.physics.mixture import implicit_drag_share
 from graflow.solver import run
 
 from .conftest import fluid_scene, grain_scene
@@ -135,3 +138,21 @@ def test_frictionless_fluid_accelerates_with_g_sin(slope):
     r = run(scene)
     np.testing.assert_allclose(_velocity_series(r, "fluid_layer"),
                                0.1 + G * np.sin(np.radians(slope)) * r.times, rtol=1e-12)
+
+
+def test_implicit_drag_converges_to_the_exponential_at_first_order(report):
+    # n backward-Euler steps of Δt/n against the exact relaxation e^{−λΔt} of the slip
+    # (λΔt = 2): first order, error ∝ 1/n
+    ms, mf, cdh, dt = 1.0, 1.0, 1.0, 1.0
+    exact = 2.0 * math.exp(-2.0)
+    errors = []
+    for n in (8, 16, 32, 64):
+        us, uf = -1.0, 1.0
+        for _ in range(n):
+            share = implicit_drag_share(cdh * dt / n, mf)
+            us = (ms * us + share * mf * uf) / (ms + share * mf)
+            uf += share * (us - uf)
+        errors.append(abs((uf - us) - exact))
+    orders = [math.log2(a / b) for a, b in zip(errors, errors[1:])]
+    report("implicit_drag_observed_orders", [round(o, 3) for o in orders])
+    assert all(0.95 < o < 1.05 for o in orders), orders  # 1 + O(1/n): 0.969 at n = 8

@@ -1,5 +1,5 @@
 """Saturated-mixture closures (graflow.physics.mixture) against closed forms, their defining
-equations and limits; properties on hypothesis-drawn states: the drag step conserves momentum,
+equations and limits; properties on hypothesis-drawn states: the backward-Euler drag conserves momentum,
 the (p_b, tanψ) pair solves Eqs. 73 and 80 together, μ(Iv) friction never reverses."""
 
 import inspect
@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 
 import graflow.physics.mixture as mixture
 from graflow.physics.mixture import (IV_MAX, basal_particle_pressure, bulk_velocity,
-                                     dilatancy_source, drag_coefficient, drag_relaxation,
+                                     dilatancy_source, drag_coefficient, drag_per_area,
+                                     implicit_drag_share,
                                      mixture_shear_rate,
                                      mu_iv_velocity, mu_of_viscous_number, viscous_number)
 
@@ -24,7 +25,7 @@ GC = G * math.cos(math.radians(20.0))
 # compile (or load from numba's cache) before hypothesis times any example: a cold compile, or
 # one slowed by other processes compiling the same cache, would trip its deadline. The
 # hypothesis tests also run without a deadline: they test values, not speed.
-drag_relaxation(1.0, 0.0, 1.0, 1.0, 1.0, 1.0)
+implicit_drag_share(1.0, 1.0)
 basal_particle_pressure(0.1, 0.6, 1.0, RHO_S, RHO_F, GC, ETA, D, PHI_C, K2, K3, K4, True)
 mu_iv_velocity(1.0, 0.1, 9.0, 1.0, MU1, MU2, I0, PHI_C)
 mu_of_viscous_number(1e-3, MU1, MU2, I0, PHI_C)
@@ -63,50 +64,65 @@ def _momentum_scale(us, uf, ms, mf):
     return abs(ms * us) + abs(mf * uf) + 1e-300
 
 
+@given(heights, fractions)
+def test_drag_per_area_is_the_drag_coefficient_times_the_thickness(h, phi_s):
+    hs, hw = h * phi_s, h * (1.0 - phi_s)
+    expected = drag_coefficient(phi_s, ETA, D) * h
+    assert math.isclose(drag_per_area(hs, hw, 150.0 * ETA / (D * D)), expected, rel_tol=1e-13)
+    assert drag_per_area(hs, 0.0, 150.0 * ETA / (D * D)) == math.inf  # no fluid: stiff
+
+
+def _drag(us, uf, ms, mf, cdh, dt):
+    """The backward-Euler drag step built from the share, as the solver applies it (no
+    friction: the grains take the combined velocity, the fluid follows)."""
+    share = implicit_drag_share(cdh * dt, mf)
+    us1 = (ms * us + share * mf * uf) / (ms + share * mf)
+    return us1, uf + share * (us1 - uf)
+
+
 @settings(max_examples=400, deadline=None)
 @given(velocities, velocities, st.floats(1e-3, 1e4), st.floats(1e-3, 1e4),
        st.floats(-10, 6), st.floats(1e-6, 10.0))
-def test_drag_relaxation_conserves_momentum_and_decays_exactly(us, uf, ms, mf, log_ldt, dt):
+def test_implicit_drag_solves_the_backward_euler_system(us, uf, ms, mf, log_ldt, dt):
     # λ dt drawn log-uniformly in [1e-10, 1e6]: cdh chosen to hit it
     lam = 10.0**log_ldt / dt
     cdh = lam / (1 / ms + 1 / mf)
-    us1, uf1 = drag_relaxation(us, uf, ms, mf, cdh, dt)
+    us1, uf1 = _drag(us, uf, ms, mf, cdh, dt)
     # 1e-300: subnormal velocities round to nothing (below any physical meaning)
     vel = abs(us) + abs(uf) + 1e-300
-    # momentum: rounding of two products and a sum, ~ a few eps of the momentum scale
+    # momentum: rounding of a few products and sums, ~ eps of the momentum scale
     assert abs(ms * us1 + mf * uf1 - (ms * us + mf * uf)) <= 1e-12 * _momentum_scale(
         us, uf, ms, mf)
-    # slip: exact decay; each new velocity carries a rounding of order eps·max|u|, so the
-    # slip is compared absolutely on the velocity scale (e^{−λdt} underflows for λ dt ≫ 1)
+    # the fluid's backward-Euler equation m^f (ū^f' − ū^f) + Δt C h (ū^f' − ū^s') = 0, to the
+    # rounding of its terms (each velocity difference carries ~eps·vel)
+    cdt = cdh * dt
+    assert abs(mf * (uf1 - uf) + cdt * (uf1 - us1)) <= 1e-12 * (mf + cdt) * vel
+    # the slip decays by 1/(1 + λΔt) (absolute on the velocity scale: each new velocity
+    # carries a rounding of order eps·max|u|)
     lam_dt = cdh * (1 / ms + 1 / mf) * dt
-    expected = (uf - us) * math.exp(-lam_dt)
-    assert abs((uf1 - us1) - expected) <= 1e-12 * vel
-    # for small λ dt the change itself is accurate (expm1): relative 1e-9 of the exact change
-    # (1 − e^{−x} computed as 1 − exp(−x) would be off by eps/x ~ 1e-6 at x = 1e-10)
-    change = (uf - us) * -math.expm1(-lam_dt) * mf / (ms + mf)
-    assert abs((us1 - us) - change) <= 1e-9 * abs(change) + 1e-15 * abs(us) + 1e-300
-    # the new velocities lie between the old ones (no overshoot: A-stable and monotone)
+    assert abs((uf1 - us1) - (uf - us) / (1.0 + lam_dt)) <= 1e-12 * vel
+    # the new velocities lie between the old ones (L-stable and monotone: no overshoot)
     assert min(us, uf) - 1e-12 * vel <= us1 <= max(us, uf) + 1e-12 * vel
     assert min(us, uf) - 1e-12 * vel <= uf1 <= max(us, uf) + 1e-12 * vel
 
 
-def test_drag_relaxation_long_step_gives_common_velocity():
+def test_implicit_drag_long_step_gives_common_velocity():
     ms, mf = 2650 * 0.1 * 0.6, 1000 * 0.1 * 0.4
     common = (ms * 1.0 + mf * -0.5) / (ms + mf)
-    for dt in (1e3, 1e9, math.inf):
-        us1, uf1 = drag_relaxation(1.0, -0.5, ms, mf, 4.32e5 * 0.1, dt)
-        assert math.isclose(us1, common, rel_tol=1e-14)
-        assert math.isclose(uf1, common, rel_tol=1e-14)
+    for dt in (1e9, 1e15, math.inf):
+        us1, uf1 = _drag(1.0, -0.5, ms, mf, 4.32e5 * 0.1, dt)
+        assert math.isclose(us1, common, rel_tol=1e-9)  # slip 1.5/(1 + λΔt), λΔt ≥ 2e11
+        assert math.isclose(uf1, common, rel_tol=1e-9)
+    assert implicit_drag_share(math.inf, mf) == 1.0
 
 
-def test_drag_relaxation_by_hand_and_absent_phase():
-    # ms = mf = 1, cdh = 0.5: λ = 1, dt = 1 -> slip 2 e^{-1}, mean 0 kept
-    us1, uf1 = drag_relaxation(-1.0, 1.0, 1.0, 1.0, 0.5, 1.0)
-    assert math.isclose(us1, -math.exp(-1.0), rel_tol=1e-14)
-    assert math.isclose(uf1, math.exp(-1.0), rel_tol=1e-14)
-    assert drag_relaxation(1.0, 2.0, 0.0, 1.0, 5.0, 1.0) == (1.0, 2.0)
-    assert drag_relaxation(1.0, 2.0, 1.0, 0.0, 5.0, 1.0) == (1.0, 2.0)
-    assert drag_relaxation(1.0, 2.0, 1.0, 1.0, 5.0, 0.0) == (1.0, 2.0)
+def test_implicit_drag_by_hand_and_no_drag():
+    # ms = mf = 1, cdh = 0.5, dt = 1: λΔt = 1, s = 1/3, slip 2 → 1, mean 0 kept
+    assert math.isclose(implicit_drag_share(0.5, 1.0), 1.0 / 3.0, rel_tol=1e-15)
+    us1, uf1 = _drag(-1.0, 1.0, 1.0, 1.0, 0.5, 1.0)
+    assert math.isclose(us1, -0.5, rel_tol=1e-15) and math.isclose(uf1, 0.5, rel_tol=1e-15)
+    assert implicit_drag_share(0.0, 1.0) == 0.0 and implicit_drag_share(-1.0, 1.0) == 0.0
+    assert _drag(1.0, 2.0, 1.0, 1.0, 5.0, 0.0) == (1.0, 2.0)
 
 
 # --- particle pressure and dilatancy (Eqs. 73, 79, 80) --------------------------------------
@@ -313,6 +329,6 @@ def test_every_public_function_names_its_equation():
     public = [(name, getattr(obj, "py_func", obj)) for name, obj in vars(mixture).items()
               if not name.startswith("_") and callable(obj)]
     own = [(name, f) for name, f in public if inspect.getmodule(f) is mixture]
-    assert len(own) == 9  # the closures the two-phase kernels call
+    assert len(own) == 10  # the closures the two-phase kernels call (and drag_coefficient)
     for name, f in own:
         assert f.__doc__ and "Eq." in f.__doc__, name
