@@ -16,9 +16,9 @@ Chosen here: the initial layer (0.4 m over 5 m, 2 m³ per metre of drum), the be
 by the change of the profile over the last 10 s).
 
 Known result (docs/two-phase.md, Section 9): both drums reach a steady state (the fast one
-to 0.1–2.3 mm per 10 s at N = 200, 2.1 mm at N = 400), whose partition into grain layer, free
-water and mixture does not depend on Δt (grain layer 1.261–1.263 m² at Cr 0.05–0.4, N = 200;
-workflows/drum_steady_state.py) and converges with N (1.263 / 1.317 / 1.336 m² at
+to 0.1–2.7 mm per 10 s at N = 200, 0.4 mm at N = 400), whose partition into grain layer, free
+water and mixture does not depend on Δt (grain layer 1.262–1.263 m² at Cr 0.05–0.4, N = 200;
+workflows/drum_steady_state.py) and converges with N (1.263 / 1.317 / 1.337 m² at
 N = 200 / 400 / 800). Until issue 4's fix (drag and basal friction as one backward-Euler
 step, the dilatancy's shear rate relative to the moving wall) the fast drum kept surging and
 its partition depended on Δt at first order. Not reproduced: the fast drum's over-saturated

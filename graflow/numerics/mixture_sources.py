@@ -157,7 +157,9 @@ def _grain_friction(law, u, h, dt, normal, p, gain):
 
 @njit(cache=True, error_model="numpy")
 def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
-    """Inter-layer and basal friction of one cell (implicit in the velocities, stopping rule).
+    """Inter-layer and basal friction of one cell and the Darcy drag of its mixture (implicit
+    in the velocities, stopping rule; drag and the mixture grains' basal friction are one
+    backward-Euler step, Eqs. 6–7, 49/64).
 
     Over a mixture thicker than h_min the upper layer, however thin, is held by the
     inter-layer friction (a film of grains rising out of a dilating mixture rides on it).
