@@ -12,8 +12,10 @@ The drum as a bed (model-notes): x is the arc length along the wall from its low
 towards +x, so basal friction acts on the velocity relative to it. The material is carried up
 the x > 0 side and avalanches back: its front (relative to the wall) is its −x end.
 Chosen here: the initial layer (0.4 m over 5 m, 2 m³ per metre of drum), the bed section
-(±75° from the bottom, walls beyond), Manning n = 0.01, the end time (steady state checked
-by the change of the profile over the last 10 s).
+(±75° from the bottom, walls beyond), Manning n = 0.01, the end time 400 s (steady state
+checked by the change of the profile over the last 10 s; at 300 s, the former end time, the
+fast drum at 400 cells had only just settled: 5.2 mm over the last 10 s, against 1.3 mm at
+400 s).
 
 Known result (docs/two-phase.md, Section 9): both drums reach a steady state (the fast one
 to 0.1–2.7 mm per 10 s at N = 200, 0.4 mm at N = 400), whose partition into grain layer, free
@@ -55,10 +57,12 @@ class LeonardiDrum(ExperimentCase):
     reference: ClassVar[str] = ("Leonardi, A., Cabrera, M., Wittel, F. K., Kaitna, R., "
                                 "Mendoza, M., Wu, W., & Herrmann, H. J. (2015); model paper "
                                 "Section 4.4")
-    profile_times: ClassVar[tuple[float, ...]] = (0.0, 60.0, 150.0, 300.0)
+    profile_times: ClassVar[tuple[float, ...]] = (0.0, 60.0, 150.0, 300.0, 400.0)
 
     cells: int = Field(400, ge=10, description="cells over the ±75° wall section (3.1 cm)")
-    end_time: float = Field(300.0, gt=0, description="simulated time [s]")
+    end_time: float = Field(400.0, gt=0, description="simulated time [s]: both drums settle "
+                            "by about 310 s (workflows/long_run_drum.py, N = 150), so the "
+                            "last 10 s checked for steadiness lie well inside the steady state")
     span_deg: float = Field(75.0, gt=10, lt=89, description="wall section ±span [degree] (chosen)")
 
     def sensitivities(self):

@@ -35,7 +35,7 @@ EXPECTED = {
     "water_fronts_match": False, "beads_4mm_fronts_match": False,
     "beads_8mm_fronts_match": False,
     "beads_4mm_fluid_front_leads": True, "beads_8mm_fluid_front_leads": True,
-    # the drum at the coarse test resolution (120 cells): both drums are steady by 300 s
+    # the drum at the coarse test resolution (120 cells): both drums are steady by 400 s
     # (since issue 4's joint drag–friction step and wall-relative shear rate; the fast one
     # kept surging before), the slow one with an over-saturated front and an under-saturated
     # rear; the fast drum's front is over-saturated with a little under-saturated mixture and
