@@ -15,6 +15,7 @@ from graflow.grid import Grid1D
 from graflow.numerics import mixture_params as MP
 from graflow.numerics import mixture_stepper as ms
 from graflow.numerics import stepper
+from graflow.physics.mixture import KOZENY_CARMAN
 from graflow.result import FailureDiagnostic, RunResult
 
 ROW_NAMES = ("grain_layer_thickness", "grain_layer_momentum", "fluid_layer_thickness",
@@ -54,7 +55,7 @@ def parameters(scene) -> np.ndarray:
     p[MP.SLIP_LIMIT] = float(mix.slip_limit)
     p[MP.INV_RHO_S] = 1.0 / p[MP.RHO_S]
     p[MP.GAMMA] = p[MP.RHO_F] / p[MP.RHO_S]
-    p[MP.DRAG_K] = 150.0 * p[MP.ETA] / (p[MP.DIAM] * p[MP.DIAM])
+    p[MP.DRAG_K] = KOZENY_CARMAN * p[MP.ETA] / (p[MP.DIAM] * p[MP.DIAM])
     return p
 
 

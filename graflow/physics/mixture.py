@@ -25,6 +25,10 @@ from numba import njit
 #: reaches the kernels.
 IV_MAX = 1.0e12
 
+#: Kozeny–Carman constant of the permeability k = (φ^f)³ d²/(150 (φ^s)²) (Eq. 7); the solver's
+#: drag prefactor 150 η/d² (numerics.mixture_params.DRAG_K) is built from it
+KOZENY_CARMAN = 150.0
+
 
 @njit(cache=True, inline="always", error_model="numpy")
 def drag_coefficient(phi_s, eta, d):
@@ -32,7 +36,7 @@ def drag_coefficient(phi_s, eta, d):
     k = (φ^f)³ d²/(150 (φ^s)²) (Eq. 7, Pailha & Pouliquen 2009), i.e.
     C^d = 150 η (φ^s)²/(φ^f d²) [kg m-3 s-1]; φ^f = 1 − φ^s (saturated)."""
     phi_f = 1.0 - phi_s
-    return 150.0 * eta * phi_s * phi_s / (phi_f * d * d)
+    return KOZENY_CARMAN * eta * phi_s * phi_s / (phi_f * d * d)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -166,9 +170,8 @@ def mu_iv_velocity(u_star, dt, load, c_v, mu1, mu2, i0, phi_c):
     it bounds the root from above, and g(0) = −r < 0; safeguarded Newton from the upper end
     (bisection where a step leaves the bracket) stops after a Newton step |Δs| ≤ 1e-8 s
     (quadratic convergence: the root is then exact to ~1e-14 relative; two iterations for
-    most cells, where the former |Δs| ≤ 1e-14 s took 4.6 on average and up to 40 when
-    round-off kept Δs above it), after a bisection step |Δs| ≤ 1e-14 s, or after 60
-    iterations; a residual ≲ 1e-13 |u*|. The sign of u* is kept (never reverses).
+    most cells), after a bisection step |Δs| ≤ 1e-14 s, or after 60 iterations; a residual
+    ≲ 1e-13 |u*|. The sign of u* is kept (never reverses).
     An infinite c_v (p_b = 0) stops the grains.
     """
     if load <= 0.0:
