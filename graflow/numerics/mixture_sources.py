@@ -21,7 +21,7 @@ from numba import njit
 
 from graflow.numerics import mixture_params as P
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
-from graflow.physics.mixture import (bulk_velocity, drag_per_area, implicit_drag_share,
+from graflow.physics.mixture import (bulk_velocity, implicit_drag_share_of_phases,
                                      mu_iv_velocity)
 
 COULOMB, MU_I = 2, 3
@@ -216,21 +216,26 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
         mf = p[P.RHO_F] * hw
         share = 0.0
         if hw > 0.0:
-            share = implicit_drag_share(dt * drag_per_area(hs, hw, p[P.DRAG_K]), mf)
+            share = implicit_drag_share_of_phases(dt * p[P.DRAG_K], hs, hw, p[P.RHO_F])
         c = share * mf * inv_rho_s  # in grain volume per area, as mass
-        # divided, not multiplied by 1/(mass + c): a subnormal film (hs ~ 1e-309) would give
-        # 1/(mass + c) = inf and 0 · inf = NaN (tests/verification/test_two_phase.py, pores)
         m_tot = mass + c
-        u_star = (mass * us + c * uw) / m_tot
+        # a subnormal film (hs ~ 1e-309) would give 1/(mass + c) = inf and 0 · inf = NaN
+        # (tests/verification/test_two_phase.py, pores): there, divide
+        inv_m = 1.0 / m_tot if m_tot > 1e-290 else 0.0
+        if inv_m > 0.0:
+            u_star = (mass * us + c * uw) * inv_m
+            load_m = load * inv_m
+        else:
+            u_star = (mass * us + c * uw) / m_tot
+            load_m = load / m_tot
         if load > 0.0:
             if int(p[P.MIX_LAW]) == COULOMB:
-                us = coulomb_velocity(u_star - u_wall, dt, load / m_tot,
-                                      p[P.MIX_P0]) + u_wall
+                us = coulomb_velocity(u_star - u_wall, dt, load_m, p[P.MIX_P0]) + u_wall
             else:
                 # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h^m (Eq. 85) and p the whole normal stress
                 # the grain contacts carry (ρ^s · load), so that μ p stays finite as p → 0
                 c_v = 3.0 * p[P.ETA] / (max(hm, h_min) * p[P.RHO_S] * load)
-                us = mu_iv_velocity(u_star - u_wall, dt, load / m_tot, c_v, p[P.MIX_P0],
+                us = mu_iv_velocity(u_star - u_wall, dt, load_m, c_v, p[P.MIX_P0],
                                     p[P.MIX_P1], p[P.MIX_P2], p[P.PHI_C]) + u_wall
         else:
             us = u_star

@@ -18,7 +18,8 @@ from numba import njit
 
 from graflow.numerics import mixture_params as P
 from graflow.numerics.boundary import NG
-from graflow.numerics.multilayer import fill_ghosts_stack, fluxes_stack, reconstruct_stack
+from graflow.numerics.multilayer import (N_FX, fill_ghosts_stack, fluxes_stack,
+                                        reconstruct_stack)
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
 from graflow.numerics.mixture_sources import (layer_friction, mass_transfer,
                                               mix_pure_layers, settle_dilute_mixture)
@@ -202,9 +203,8 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r
     """Ghosts, reconstruction, fluxes and the face values R of h^m φ^f (ū^s − ū^f) for the
     state U; returns the largest face speed."""
     fill_ghosts_stack(U, left, right, off_l, off_r)
-    reconstruct_stack(U, theta, UL, UR, speed)  # speed: scratch until the fluxes
-    fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, sc[0, :4],
-                 sc[1, :4], sc[2], sc[3, :4], sc[4, :4], sc[5])
+    present = reconstruct_stack(U, theta, UL, UR, speed)  # speed: scratch until the fluxes
+    fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, present, sc)
     ng = NG
     n = U.shape[1] - 2 * ng
     a = 0.0
@@ -304,14 +304,9 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
                                 bad)
         if code != OK:
             break
-        if out == 1:
-            for r in range(ROWS):
-                for j in range(ng, ng + n):
-                    U[r, j] = U1[r, j]
-        else:
-            for r in range(ROWS):
-                for j in range(ng, ng + n):
-                    U[r, j] = U2[r, j]
+        src = U1 if out == 1 else U2
+        for r in range(ROWS):  # row by row: contiguous copies
+            U[r, ng:ng + n] = src[r, ng:ng + n]
         t_new = t + dt if dt < t_end - t else t_end
         steps += 1
         if n_g > 0 and g_next < n_g:
@@ -359,4 +354,4 @@ def work_arrays(n_tot: int):
     return dict(U1=np.zeros((ROWS, n_tot)), U2=np.zeros((ROWS, n_tot)),
                 UL=np.zeros((ROWS, n_tot)), UR=np.zeros((ROWS, n_tot)),
                 H=np.zeros((ROWS, n_tot)), R=np.zeros(n_tot), speed=np.zeros(n_tot),
-                sc=np.zeros((6, 8)), kf=np.zeros((2, n_tot)), e=np.zeros(ROWS))
+                sc=np.zeros((N_FX, n_tot)), kf=np.zeros((2, n_tot)), e=np.zeros(ROWS))

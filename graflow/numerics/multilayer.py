@@ -26,7 +26,8 @@ import math
 from numba import njit
 
 from graflow.numerics.boundary import NG, OUTFLOW, WALL
-from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
+from graflow.numerics.reconstruction import desingularised_velocity
+from graflow.numerics.single_layer import reconstruct
 
 NPAIR = 4
 GRAIN, FLUID, MIX_S, MIX_F = 0, 1, 2, 3
@@ -67,9 +68,12 @@ def fill_ghosts_stack(U, left, right, off_left, off_right):
 def reconstruct_stack(U, theta, UL, UR, u):
     """Minmod-limited left/right edge values of every row (Eq. 104); each pair's edge
     momentum is then clipped so that its edge velocity lies within the velocities of the
-    cell and its neighbours, as :func:`graflow.numerics.single_layer.reconstruct` does
-    (``u`` is scratch)."""
+    cell and its neighbours: :func:`graflow.numerics.single_layer.reconstruct` on the pair's
+    rows (``u`` is scratch). The rows are passed as 1-D views, so that its loops vectorise as
+    they do for one layer (indexing the 2-D arrays in place ran 4.5 times slower per pair).
+    Returns the pairs present anywhere, bit p for pair p."""
     n_tot = U.shape[1]
+    mask = 0
     for p in range(NPAIR):
         rh = 2 * p
         rq = rh + 1
@@ -79,57 +83,87 @@ def reconstruct_stack(U, theta, UL, UR, u):
                 present = True
                 break
         if not present:  # a layer absent everywhere: zero edges (what the clipping gives)
-            for j in range(n_tot):
-                UL[rh, j] = 0.0
-                UR[rh, j] = 0.0
-                UL[rq, j] = 0.0
-                UR[rq, j] = 0.0
+            for r in (rh, rq):
+                UL[r, :] = 0.0
+                UR[r, :] = 0.0
             continue
-        for j in range(n_tot):
-            hj = U[rh, j]
-            u[j] = U[rq, j] / hj if hj > 0.0 else 0.0
-        for j in range(1, n_tot - 1):
-            dh = 0.5 * limited_difference(U[rh, j - 1], U[rh, j], U[rh, j + 1], theta)
-            dq = 0.5 * limited_difference(U[rq, j - 1], U[rq, j], U[rq, j + 1], theta)
-            lo = min(min(u[j - 1], u[j]), u[j + 1])
-            hi = max(max(u[j - 1], u[j]), u[j + 1])
-            h_l = U[rh, j] - dh
-            h_r = U[rh, j] + dh
-            UL[rh, j] = h_l
-            UR[rh, j] = h_r
-            UL[rq, j] = min(max(U[rq, j] - dq, h_l * lo), h_l * hi)
-            UR[rq, j] = min(max(U[rq, j] + dq, h_r * lo), h_r * hi)
+        mask |= 1 << p
+        reconstruct(U[rh], U[rq], theta, UL[rh], UR[rh], UL[rq], UR[rq], u)
+    return mask
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _edge(E, j, h_min, gc, h, u, F):
-    """Edge thicknesses, desingularised velocities and physical fluxes of the four pairs at
-    one edge state ``E[:, j]``; returns (max ū + c, min ū − c, present?)."""
-    total = 0.0
-    for p in range(NPAIR):
-        hp = max(E[2 * p, j], 0.0)
-        h[p] = hp
-        total += hp
-        # an absent pair has u = 0 (what the desingularisation gives at h = 0), no division
-        u[p] = desingularised_velocity(hp, E[2 * p + 1, j], h_min) if hp > 0.0 else 0.0
-    hm = h[MIX_S] + h[MIX_F]
-    c = math.sqrt(gc * total)
-    hi = -1e300
-    lo = 1e300
-    for p in range(NPAIR):
-        q = h[p] * u[p]
-        press = h[p] * h[p] if p < MIX_S else hm * h[p]
-        F[2 * p] = q
-        F[2 * p + 1] = q * u[p] + 0.5 * gc * press
-        if h[p] > 0.0:
-            hi = max(hi, u[p] + c)
-            lo = min(lo, u[p] - c)
-    return hi, lo, total > 0.0
+# rows of the face scratch ``fx`` of :func:`fluxes_stack` (shape (N_FX, cells)): the one-sided
+# speeds a⁺, a⁻, 1/(a⁺ − a⁻) (0 where a⁺ − a⁻ ≤ 1e-300), the sound speed √(g cosζ H) and the
+# mixture thickness at the left (−) and right (+) edge of each face, each pair's edge
+# velocities on either side, and two 4-vectors for the wall faces
+AP, AM, INV, C_M, C_P, HMIX_M, HMIX_P, U_M, U_P, WALL_H, WALL_U = 0, 1, 2, 3, 4, 5, 6, 7, 11, 15, 16
+N_FX = 17
+
+
+# The passes below run over the faces f = NG − 1 … f1 − 1 from a constant start and index
+# their arrays at f only (the right edges come as views shifted by one cell): numba cannot
+# prove a runtime start or offset non-negative, and its negative-index wraparound then keeps
+# LLVM from vectorising (measured 4× slower).
 
 
 @njit(cache=True, error_model="numpy")
-def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, hm_, um_, Fm, hp_, up_,
-                 Fp):
+def _face_totals(h0, h1, h2, h3, gc_e, f1, c, hmix):
+    """√(g cosζ H) (H: the whole stack) and h^m at one edge of every face."""
+    for f in range(NG - 1, f1):
+        hs = max(h2[f], 0.0)
+        total = max(h0[f], 0.0) + max(h1[f], 0.0) + hs + max(h3[f], 0.0)
+        c[f] = math.sqrt(gc_e[f + 1] * total)
+        hmix[f] = hs + max(h3[f], 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _pair_speeds(hr, qr, hl, ql, c_m, c_p, h_min, u_m, u_p, ap, am, f1):
+    """Edge velocities of one pair (desingularised; 0 where it is absent) and its share of the
+    one-sided speeds: a⁺ = max(0, ū ± c over the pairs present), a⁻ likewise."""
+    for f in range(NG - 1, f1):
+        hm = max(hr[f], 0.0)
+        hp = max(hl[f], 0.0)
+        um = desingularised_velocity(hm, qr[f], h_min) if hm > 0.0 else 0.0
+        up = desingularised_velocity(hp, ql[f], h_min) if hp > 0.0 else 0.0
+        u_m[f] = um
+        u_p[f] = up
+        hi = max(um + c_m[f] if hm > 0.0 else 0.0, up + c_p[f] if hp > 0.0 else 0.0)
+        lo = min(um - c_m[f] if hm > 0.0 else 0.0, up - c_p[f] if hp > 0.0 else 0.0)
+        ap[f] = max(ap[f], hi)
+        am[f] = min(am[f], lo)
+
+
+@njit(cache=True, error_model="numpy")
+def _pair_fluxes(hr, qr, hl, ql, u_m, u_p, hmix_m, hmix_p, mixture, static, gc_e, ap, am, inv,
+                 Hh, Hq, f1):
+    """Central-upwind flux of one pair through every face (Kurganov, Noelle & Petrova 2001);
+    pressure ½ g cosζ h² of a pure layer, ½ g cosζ h^m h_k of a mixture phase (Eqs. 46–47);
+    ``static``: no numerical diffusion where both edge momenta are exactly zero."""
+    for f in range(NG - 1, f1):
+        hm = max(hr[f], 0.0)
+        hp = max(hl[f], 0.0)
+        um = u_m[f]
+        up = u_p[f]
+        qm = hm * um
+        qp = hp * up
+        half_gc = 0.5 * gc_e[f + 1]
+        press_m = hmix_m[f] * hm if mixture else hm * hm
+        press_p = hmix_p[f] * hp if mixture else hp * hp
+        a_p = ap[f]
+        a_m = am[f]
+        diff = a_p * a_m
+        if static and qm == 0.0 and qp == 0.0:
+            diff = 0.0
+        flux_h = (a_p * qm - a_m * qp + diff * (hp - hm)) * inv[f]
+        flux_q = (a_p * (qm * um + half_gc * press_m) - a_m * (qp * up + half_gc * press_p)
+                  + diff * (qp - qm)) * inv[f]
+        absent = hm == 0.0 and hp == 0.0  # no flux, exactly (also where 1/(a⁺ − a⁻) is 0)
+        Hh[f] = 0.0 if absent else flux_h
+        Hq[f] = 0.0 if absent else flux_q
+
+
+@njit(cache=True, error_model="numpy")
+def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx):
     """Central-upwind fluxes of all rows through the faces of the interior cells with one
     pair of one-sided speeds per face (Kurganov, Noelle & Petrova 2001). Grains (pairs 0 and
     2) whose edge momenta are both exactly zero get no numerical diffusion (static faces).
@@ -137,45 +171,47 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, hm_, um_, Fm, h
     R = h^m φ^f (ū^s − ū^f) of the mixture fluid (Eqs. 75, 78), (a⁺R⁻ − a⁻R⁺)/(a⁺ − a⁻): the
     mixture-volume flux minus the grain-advected one without their common diffusion, so
     that with the mass transfer the mixture surface moves with its grains
-    (Eqs. 72, 76). ``hm_ … Fp`` are scratch vectors (4, 4, 8, 4, 4, 8)."""
+    (Eqs. 72, 76). ``present``: bit p set where pair p is present somewhere (from
+    :func:`reconstruct_stack`; an absent pair's rows of H are 0). ``fx``: scratch (rows
+    above). Each quantity is computed in a pass over all faces on 1-D rows, so that the
+    loops vectorise (about twice as fast as the face-by-face loop over the 2-D arrays)."""
     ng = NG
     n = UL.shape[1] - 2 * ng
-    for f in range(ng - 1, ng + n):
-        gc = gc_e[f + 1]
-        hi_m, lo_m, wet_m = _edge(UR, f, h_min, gc, hm_, um_, Fm)
-        hi_p, lo_p, wet_p = _edge(UL, f + 1, h_min, gc, hp_, up_, Fp)
-        ap = 0.0
-        am = 0.0
-        if wet_m:
-            ap = max(ap, hi_m)
-            am = min(am, lo_m)
-        if wet_p:
-            ap = max(ap, hi_p)
-            am = min(am, lo_p)
-        denom = ap - am
-        speed[f] = max(ap, -am)
-        if denom <= 1e-300:
-            for r in range(2 * NPAIR):
-                H[r, f] = 0.0
-            HR[f] = 0.0
-            continue
-        inv = 1.0 / denom
-        r_m = hm_[MIX_F] * (um_[MIX_S] - um_[MIX_F])
-        r_p = hp_[MIX_F] * (up_[MIX_S] - up_[MIX_F])
-        HR[f] = (ap * r_m - am * r_p) * inv
-        for p in range(NPAIR):
-            if hm_[p] == 0.0 and hp_[p] == 0.0:  # absent on both sides: no flux (exactly)
-                H[2 * p, f] = 0.0
-                H[2 * p + 1, f] = 0.0
-                continue
-            qm = hm_[p] * um_[p]
-            qp = hp_[p] * up_[p]
-            diff = ap * am
-            if (p == GRAIN or p == MIX_S) and qm == 0.0 and qp == 0.0:
-                diff = 0.0
-            H[2 * p, f] = (ap * Fm[2 * p] - am * Fp[2 * p] + diff * (hp_[p] - hm_[p])) * inv
-            H[2 * p + 1, f] = (ap * Fm[2 * p + 1] - am * Fp[2 * p + 1]
-                               + diff * (qp - qm)) * inv
+    f0, f1 = ng - 1, ng + n
+    # the right edge of face f is UL[:, f + 1]: shifted views index it at f
+    _face_totals(UR[0], UR[2], UR[4], UR[6], gc_e, f1, fx[C_M], fx[HMIX_M])
+    _face_totals(UL[0, 1:], UL[2, 1:], UL[4, 1:], UL[6, 1:], gc_e, f1, fx[C_P], fx[HMIX_P])
+    fx[AP, :] = 0.0
+    fx[AM, :] = 0.0
+    for p in range(NPAIR):
+        if present & (1 << p):
+            _pair_speeds(UR[2 * p], UR[2 * p + 1], UL[2 * p, 1:], UL[2 * p + 1, 1:], fx[C_M],
+                         fx[C_P], h_min, fx[U_M + p], fx[U_P + p], fx[AP], fx[AM], f1)
+        else:
+            fx[U_M + p, :] = 0.0
+            fx[U_P + p, :] = 0.0
+    ap, am, inv = fx[AP], fx[AM], fx[INV]
+    for f in range(f0, f1):
+        denom = ap[f] - am[f]
+        speed[f] = max(ap[f], -am[f])
+        inv[f] = 1.0 / denom if denom > 1e-300 else 0.0
+    for p in range(NPAIR):
+        if present & (1 << p):
+            _pair_fluxes(UR[2 * p], UR[2 * p + 1], UL[2 * p, 1:], UL[2 * p + 1, 1:],
+                         fx[U_M + p], fx[U_P + p], fx[HMIX_M], fx[HMIX_P], p >= MIX_S,
+                         p == GRAIN or p == MIX_S, gc_e, ap, am, inv, H[2 * p], H[2 * p + 1],
+                         f1)
+        else:
+            H[2 * p, :] = 0.0
+            H[2 * p + 1, :] = 0.0
+    hw_m, hw_p = UR[2 * MIX_F], UL[2 * MIX_F]
+    us_m, us_p = fx[U_M + MIX_S], fx[U_P + MIX_S]
+    uw_m, uw_p = fx[U_M + MIX_F], fx[U_P + MIX_F]
+    for f in range(f0, f1):
+        r_m = max(hw_m[f], 0.0) * (us_m[f] - uw_m[f])
+        r_p = max(hw_p[f + 1], 0.0) * (us_p[f] - uw_p[f])
+        HR[f] = (ap[f] * r_m - am[f] * r_p) * inv[f]
+    hp_, up_ = fx[WALL_H], fx[WALL_U]
     for end in range(2):
         code = left if end == 0 else right
         if code != WALL:

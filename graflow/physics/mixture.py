@@ -69,6 +69,19 @@ def implicit_drag_share(cdh_dt, mf):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def implicit_drag_share_of_phases(dt_drag_k, hs, hw, rho_f):
+    """:func:`implicit_drag_share` (Eq. 6 over Δt, backward Euler) from the phase thicknesses
+    ``hs`` = h^m φ^s, ``hw`` = h^m φ^f [m] in one division, which the solver calls: with
+    Δt C^d h^m = Δt K hs²/hw (Eq. 7 as :func:`drag_per_area`, ``dt_drag_k`` = Δt K
+    = Δt 150 η/d² [kg m-3]) and m^f = ρ^f* hw, s = Δt K hs²/(ρ^f* hw² + Δt K hs²) [-];
+    0 without grains or drag, 1 for hw → 0 (also a subnormal hw whose square is 0)."""
+    stiff = dt_drag_k * hs * hs
+    if stiff <= 0.0:
+        return 0.0
+    return stiff / (rho_f * hw * hw + stiff)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def mixture_shear_rate(us, h):
     """Basal shear rate of the mixture grains (γ̇^s)^b = 3|ū^s|/h^m [s-1] (Eq. 85, half-parabola
     profile; the magnitude as in Eq. 73); 0 where h ≤ 0."""
@@ -196,17 +209,18 @@ def mu_iv_velocity(u_star, dt, load, c_v, mu1, mu2, i0, phi_c):
     lo = 0.0
     s = hi
     for _ in range(60):
+        # g and g' share the denominator D = I0 + Iv: with G = g D (same sign as g),
+        # g/g' = G D/((2 qa s + qb) D² + 2 dmu c_v s I0), one division per iteration
         iv = c_v * s * s
-        inv_den = 1.0 / (i0 + iv)
-        g = qa * s * s + qb * s + dmu * iv * inv_den - r
-        if g == 0.0:
+        den = i0 + iv
+        g_den = (qa * s * s + qb * s - r) * den + dmu * iv
+        if g_den == 0.0:
             break
-        if g > 0.0:
+        if g_den > 0.0:
             hi = s
         else:
             lo = s
-        gp = 2.0 * qa * s + qb + 2.0 * dmu * c_v * s * i0 * inv_den * inv_den
-        s_new = s - g / gp
+        s_new = s - g_den * den / ((2.0 * qa * s + qb) * den * den + 2.0 * dmu * c_v * s * i0)
         newton = lo < s_new < hi
         if not newton:
             s_new = 0.5 * (lo + hi)

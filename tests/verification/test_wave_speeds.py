@@ -1,7 +1,8 @@
 """The face speed bound of the two-phase kernels is at least the spectral radius of the
 flux Jacobian, on 10^4 random states of every regime.
 
-The flux and the bound are those of the kernel (graflow.numerics.multilayer._edge; 8 rows:
+The flux and the bound are those of the kernel (graflow.numerics.multilayer.fluxes_stack on a
+face with the same state on both sides, where the numerical flux is the physical one; 8 rows:
 pure grains, pure fluid, mixture grains, mixture fluid); the flux Jacobian is computed by central differences
 (relative step 1e-6, so the eigenvalues carry an error ≈ 1e-6 relative: the bound is
 asserted with that margin). The quasi-linear matrix that adds the non-conservative products
@@ -13,7 +14,8 @@ or phases, Section 3.2 of the paper) is reported.
 import numpy as np
 import pytest
 
-from graflow.numerics.multilayer import _edge
+from graflow.numerics.boundary import NG, OUTFLOW
+from graflow.numerics.multilayer import AM, AP, N_FX, fluxes_stack
 
 GC = 9.81 * np.cos(np.radians(20.0))
 GAMMA = 1000.0 / 2650.0
@@ -22,14 +24,22 @@ REGIMES = {  # pairs present: 0 grains, 1 fluid, 2+3 mixture
     "pure_grains": (0,), "pure_fluid": (1,), "saturated_mixture": (2, 3),
     "under_saturated": (0, 2, 3), "over_saturated": (1, 2, 3),
 }
+N_TOT = 1 + 2 * NG  # one interior cell; face NG - 1 lies between cells NG - 1 and NG
+FACE = NG - 1
 
 
 def _kernel_edge(U):
-    """The kernel's own edge evaluation (graflow.numerics.multilayer._edge)."""
-    E = np.ascontiguousarray(U.reshape(8, 1))
-    h, u, F = np.zeros(4), np.zeros(4), np.zeros(8)
-    hi, lo, _ = _edge(E, 0, 1e-4, GC, h, u, F)
-    return F, hi, lo
+    """The kernel's own flux and one-sided speeds (graflow.numerics.multilayer.fluxes_stack)
+    at a face with the edge state U on both sides: there the central-upwind flux is the
+    physical flux F(U), up to round-off."""
+    UL, UR = np.zeros((8, N_TOT)), np.zeros((8, N_TOT))
+    UR[:, FACE] = U
+    UL[:, FACE + 1] = U
+    H, fx = np.zeros((8, N_TOT)), np.zeros((N_FX, N_TOT))
+    present = sum(1 << p for p in range(4) if U[2 * p] > 0.0)
+    fluxes_stack(UL, UR, np.full(N_TOT + 1, GC), 1e-4, OUTFLOW, OUTFLOW, H, np.zeros(N_TOT),
+                 np.zeros(N_TOT), present, fx)
+    return H[:, FACE].copy(), fx[AP, FACE], fx[AM, FACE]
 
 
 def flux(U):

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import graflow.physics.mixture as mixture
 from graflow.physics.mixture import (IV_MAX, basal_particle_pressure, bulk_velocity,
                                      dilatancy_source, drag_coefficient, drag_per_area,
-                                     implicit_drag_share,
+                                     implicit_drag_share, implicit_drag_share_of_phases,
                                      mixture_shear_rate,
                                      mu_iv_velocity, mu_of_viscous_number, viscous_number)
 
@@ -123,6 +123,25 @@ def test_implicit_drag_by_hand_and_no_drag():
     assert math.isclose(us1, -0.5, rel_tol=1e-15) and math.isclose(uf1, 0.5, rel_tol=1e-15)
     assert implicit_drag_share(0.0, 1.0) == 0.0 and implicit_drag_share(-1.0, 1.0) == 0.0
     assert _drag(1.0, 2.0, 1.0, 1.0, 5.0, 0.0) == (1.0, 2.0)
+
+
+@settings(deadline=None, max_examples=300)
+@given(st.floats(1e-6, 3.0), st.floats(1e-6, 3.0), st.floats(1e-7, 1.0),
+       st.floats(1e-5, 1.0), st.floats(1e-4, 1e-2))
+def test_drag_share_of_phases_is_the_share_of_eq7(hs, hw, dt, eta, d):
+    # the one-division form the solver calls equals s(Δt C^d h, m^f) of the reference forms:
+    # both are a few roundings of the same ratio, so they agree to a few ulp (1e-14)
+    drag_k = mixture.KOZENY_CARMAN * eta / d**2
+    ref = implicit_drag_share(dt * drag_per_area(hs, hw, drag_k), RHO_F * hw)
+    assert math.isclose(implicit_drag_share_of_phases(dt * drag_k, hs, hw, RHO_F), ref,
+                        rel_tol=1e-14, abs_tol=1e-300)
+
+
+def test_drag_share_of_phases_limits():
+    assert implicit_drag_share_of_phases(1.0, 0.0, 0.1, RHO_F) == 0.0  # no grains
+    assert implicit_drag_share_of_phases(0.0, 0.1, 0.1, RHO_F) == 0.0  # no drag
+    assert implicit_drag_share_of_phases(1.0, 0.1, 1e-200, RHO_F) == 1.0  # hw² underflows
+    assert implicit_drag_share_of_phases(1.0, 0.1, 5e-324, RHO_F) == 1.0  # subnormal fluid
 
 
 # --- particle pressure and dilatancy (Eqs. 73, 79, 80) --------------------------------------
@@ -329,6 +348,8 @@ def test_every_public_function_names_its_equation():
     public = [(name, getattr(obj, "py_func", obj)) for name, obj in vars(mixture).items()
               if not name.startswith("_") and callable(obj)]
     own = [(name, f) for name, f in public if inspect.getmodule(f) is mixture]
-    assert len(own) == 10  # the closures the two-phase kernels call (and drag_coefficient)
+    # the closures the two-phase kernels call, and the reference forms drag_coefficient,
+    # drag_per_area and implicit_drag_share
+    assert len(own) == 11
     for name, f in own:
         assert f.__doc__ and "Eq." in f.__doc__, name
