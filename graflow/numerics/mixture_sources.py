@@ -155,17 +155,14 @@ def _grain_friction(law, u, h, dt, normal, p, gain):
                          p[P.DIAM], p[P.PHI_G], p[P.H_MIN], gain)
 
 
-@njit(cache=True, error_model="numpy")
-def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
-    """Inter-layer and basal friction of one cell and the Darcy drag of its mixture (implicit
-    in the velocities, stopping rule; drag and the mixture grains' basal friction are one
-    backward-Euler step, Eqs. 6–7, 49/64).
-
-    Over a mixture thicker than h_min the upper layer, however thin, is held by the
-    inter-layer friction (a film of grains rising out of a dilating mixture rides on it).
-
-    ``p_b`` particle basal pressure [Pa] (Eq. 80), ``k_fluid``/``k_mix`` Manning coefficients
-    [m-1] of the pure fluid and of the mixture fluid (Eq. 87). Returns nothing; edits e."""
+@njit(cache=True, inline="always", error_model="numpy")
+def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
+    """:func:`layer_friction` up to the mixture grains' basal friction: the interfaces, the
+    Manning friction of the mixture fluid, the drag share and, with the Coulomb law, the basal
+    friction itself. Returns ``(ug, uf, us, uw, share, locked, pending, u_rel, load, c_v)``;
+    where ``pending`` the μ(Iv) friction (Eq. 86) is still to be solved, on the velocity
+    ``u_rel`` relative to the bed with the load per mass ``load`` and ``c_v`` = Iv/|ū^s|
+    (:func:`graflow.physics.mixture.mu_iv_velocity`); ``us`` is then the velocity before it."""
     h_min = p[P.H_MIN]
     phi_g = p[P.PHI_G]
     hg, hf, hs, hw = e[0], e[2], e[4], e[6]
@@ -235,15 +232,25 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
                 # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h^m (Eq. 85) and p the whole normal stress
                 # the grain contacts carry (ρ^s · load), so that μ p stays finite as p → 0
                 c_v = 3.0 * p[P.ETA] / (max(hm, h_min) * p[P.RHO_S] * load)
-                us = mu_iv_velocity(u_star - u_wall, dt, load_m, c_v, p[P.MIX_P0],
-                                    p[P.MIX_P1], p[P.MIX_P2], p[P.PHI_C]) + u_wall
+                return ug, uf, u_star, uw, share, locked, True, u_star - u_wall, load_m, c_v
         else:
             us = u_star
-        if share > 0.0:
-            uw += (us - uw) * share
-        if locked:
-            ug = us
-    if not mixture:  # basal friction relative to the (moving) bed
+    return ug, uf, us, uw, share, locked, False, 0.0, 0.0, 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_fluid, u_wall,
+                         p):
+    """The end of :func:`layer_friction` once the mixture grains' velocity ``us`` is known
+    (from :func:`friction_before_basal` or the μ(Iv) solve it asks for): the mixture fluid
+    follows its grains through the drag, a locked grain layer moves with them, and the pure
+    layers of a cell without a mixture feel the basal friction; writes the momenta into e."""
+    hg, hf, hs, hw = e[0], e[2], e[4], e[6]
+    if share > 0.0:
+        uw += (us - uw) * share
+    if locked:
+        ug = us
+    if not hs + hw > p[P.H_MIN]:  # basal friction relative to the (moving) bed
         if hg > 0.0:
             normal = gc + kappa * ug * ug
             if normal > 0.0:
@@ -255,3 +262,22 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     e[3] = hf * uf
     e[5] = hs * us
     e[7] = hw * uw
+
+
+@njit(cache=True, error_model="numpy")
+def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
+    """Inter-layer and basal friction of one cell and the Darcy drag of its mixture (implicit
+    in the velocities, stopping rule; drag and the mixture grains' basal friction are one
+    backward-Euler step, Eqs. 6–7, 49/64).
+
+    Over a mixture thicker than h_min the upper layer, however thin, is held by the
+    inter-layer friction (a film of grains rising out of a dilating mixture rides on it).
+
+    ``p_b`` particle basal pressure [Pa] (Eq. 80), ``k_fluid``/``k_mix`` Manning coefficients
+    [m-1] of the pure fluid and of the mixture fluid (Eq. 87). Returns nothing; edits e."""
+    ug, uf, us, uw, share, locked, pending, u_rel, load, c_v = friction_before_basal(
+        e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p)
+    if pending:
+        us = mu_iv_velocity(u_rel, dt, load, c_v, p[P.MIX_P0], p[P.MIX_P1], p[P.MIX_P2],
+                            p[P.PHI_C]) + u_wall
+    friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_fluid, u_wall, p)

@@ -21,13 +21,21 @@ from graflow.numerics.boundary import NG
 from graflow.numerics.multilayer import (N_FX, fill_ghosts_stack, fluxes_stack,
                                         reconstruct_stack)
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
-from graflow.numerics.mixture_sources import (layer_friction, mass_transfer,
-                                              mix_pure_layers, settle_dilute_mixture)
+from graflow.numerics.mixture_sources import (friction_after_basal, friction_before_basal,
+                                              mass_transfer, mix_pure_layers,
+                                              settle_dilute_mixture)
 from graflow.physics.friction import manning_coefficient
-from graflow.physics.mixture import basal_particle_pressure
+from graflow.physics.mixture import basal_particle_pressure, mu_iv_velocities
 
 OK, NEGATIVE_THICKNESS, NAN_THICKNESS, NAN_MOMENTUM = 0, 1, 2, 3
 ROWS = 8
+# rows of the per-cell scratch ``kf`` of update_stack: the Manning coefficients of the fluid
+# layer and of the mixture fluid (kept from the first stage), then the batch of cells whose
+# μ(Iv) basal friction is solved together: cell index, the solve's inputs and output, and
+# the velocities, drag share and locking that friction_after_basal needs
+KF_FLUID, KF_MIX = 0, 1
+B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2, 12)
+N_KF = 12
 from graflow.numerics.stepper import POSITIVITY_CFL, SPEED_TOL  # noqa: E402
 
 
@@ -78,6 +86,8 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
     phi_g = p[P.PHI_G]
     gamma = p[P.GAMMA]
     neg_tol = -1e-9 * h_min
+    manning = p[P.MANNING] > 0.0
+    batch = 0  # cells whose μ(Iv) basal friction is solved together (rows B_* of kf)
     code = OK
     neg_value = 0.0
     # φ^s of the cells j − 1, j (rolled along the loop: one division per cell)
@@ -151,25 +161,58 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
         if e[0] == 0.0 and e[2] == 0.0 and e[4] == 0.0 and e[6] == 0.0:  # a dry cell
             for r in range(ROWS):
                 Uout[r, j] = 0.0
-            kf[0, j] = 0.0
-            kf[1, j] = 0.0
-            if code != OK and bad[0] == j - ng:
-                Uout[bad[2], j] = neg_value
+            kf[KF_FLUID, j] = 0.0
+            kf[KF_MIX, j] = 0.0
             continue
         settle_dilute_mixture(e, p[P.PHI_SETTLE], phi_g)
         mix_pure_layers(e, phi_g)
-        if a0 == 0.0 and p[P.MANNING] > 0.0:  # Manning's k from the first stage, kept
-            kf[0, j] = manning_coefficient(e[2], p[P.G], p[P.MANNING], h_min) if e[2] > 0.0 else 0.0
+        if a0 == 0.0 and manning:  # Manning's k from the first stage, kept
+            kf[KF_FLUID, j] = manning_coefficient(e[2], p[P.G], p[P.MANNING], h_min) if e[2] > 0.0 else 0.0
             hm_e = e[4] + e[6]
-            kf[1, j] = manning_coefficient(hm_e, p[P.G], p[P.MANNING], h_min) if hm_e > 0.0 else 0.0
-        k_fluid = kf[0, j] if p[P.MANNING] > 0.0 else 0.0
-        k_mix = kf[1, j] if p[P.MANNING] > 0.0 else 0.0
-        layer_friction(e, dt_f, gc, kappa_c[j], p_b, k_fluid, k_mix, geo[3, j], p)
+            kf[KF_MIX, j] = manning_coefficient(hm_e, p[P.G], p[P.MANNING], h_min) if hm_e > 0.0 else 0.0
+        k_fluid = kf[KF_FLUID, j] if manning else 0.0
+        k_mix = kf[KF_MIX, j] if manning else 0.0
+        u_wall = geo[3, j]
+        ug, uf, us, uw, share, locked, pending, u_rel, load, c_v = friction_before_basal(
+            e, dt_f, gc, kappa_c[j], p_b, k_fluid, k_mix, u_wall, p)
+        if pending:  # the μ(Iv) basal friction: solved for all such cells at once, below
+            kf[B_CELL, batch] = j
+            kf[B_U, batch] = u_rel
+            kf[B_LOAD, batch] = load
+            kf[B_CV, batch] = c_v
+            kf[B_UG, batch] = ug
+            kf[B_UF, batch] = uf
+            kf[B_UW, batch] = uw
+            kf[B_SHARE, batch] = share
+            kf[B_LOCKED, batch] = 1.0 if locked else 0.0
+            batch += 1
+        else:
+            friction_after_basal(e, dt_f, gc, kappa_c[j], ug, uf, us, uw, share, locked,
+                                 k_fluid, u_wall, p)
         for r in range(ROWS):
             Uout[r, j] = e[r]
+    if batch > 0:
+        mu_iv_velocities(kf[B_U], dt_f, kf[B_LOAD], kf[B_CV], p[P.MIX_P0], p[P.MIX_P1],
+                         p[P.MIX_P2], p[P.PHI_C], kf[B_OUT], batch)
+        for k in range(batch):
+            j = int(kf[B_CELL, k])
+            for r in range(ROWS):
+                e[r] = Uout[r, j]
+            u_wall = geo[3, j]
+            friction_after_basal(e, dt_f, gc_c[j], kappa_c[j], kf[B_UG, k], kf[B_UF, k],
+                                 kf[B_OUT, k] + u_wall, kf[B_UW, k], kf[B_SHARE, k],
+                                 kf[B_LOCKED, k] > 0.5,
+                                 kf[KF_FLUID, j] if manning else 0.0, u_wall, p)
+            for r in range(ROWS):
+                Uout[r, j] = e[r]
+    # the checks, cell by cell in order: the first failure counts (a negative Euler-stage
+    # thickness found above, or a non-finite or negative result before it)
+    for j in range(ng, ng + n):
         if code != OK and bad[0] == j - ng:
-            Uout[bad[2], j] = neg_value  # the Euler-stage value that failed the check
-        elif code == OK and not _finite_and_non_negative(Uout, j):
+            if code == NEGATIVE_THICKNESS:
+                Uout[bad[2], j] = neg_value  # the Euler-stage value that failed the check
+            break
+        if not _finite_and_non_negative(Uout, j):
             for r in range(ROWS):
                 v = Uout[r, j]
                 if v != v or abs(v) == math.inf:
@@ -186,6 +229,8 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
                     bad[0] = j - ng
                     bad[2] = r
                     break
+            if code != OK and bad[0] == j - ng:
+                break
     return code
 
 
@@ -354,4 +399,4 @@ def work_arrays(n_tot: int):
     return dict(U1=np.zeros((ROWS, n_tot)), U2=np.zeros((ROWS, n_tot)),
                 UL=np.zeros((ROWS, n_tot)), UR=np.zeros((ROWS, n_tot)),
                 H=np.zeros((ROWS, n_tot)), R=np.zeros(n_tot), speed=np.zeros(n_tot),
-                sc=np.zeros((N_FX, n_tot)), kf=np.zeros((2, n_tot)), e=np.zeros(ROWS))
+                sc=np.zeros((N_FX, n_tot)), kf=np.zeros((N_KF, n_tot)), e=np.zeros(ROWS))

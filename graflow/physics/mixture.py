@@ -187,51 +187,95 @@ def mu_iv_velocity(u_star, dt, load, c_v, mu1, mu2, i0, phi_c):
     ≲ 1e-13 |u*|. The sign of u* is kept (never reverses).
     An infinite c_v (p_b = 0) stops the grains.
     """
-    if load <= 0.0:
-        return u_star
+    done, value, qa, qb, r, dmu, s = _mu_iv_start(u_star, dt, load, c_v, mu1, mu2, phi_c)
+    if done:
+        return value
+    lo, hi = 0.0, s
+    for _ in range(60):
+        s, lo, hi, converged = _mu_iv_newton(s, lo, hi, qa, qb, r, dmu, c_v, i0)
+        if converged:
+            break
+    return math.copysign(s * s, u_star)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _mu_iv_start(u_star, dt, load, c_v, mu1, mu2, phi_c):
+    """The closed-form cases of :func:`mu_iv_velocity` (Eqs. 86, 105–107) and the start of its
+    root search: ``(done, value, qa, qb, r, dmu, s0)``, ``value`` the result where ``done``."""
     w = abs(u_star)
     a = dt * load
-    if w <= a * mu1:
-        return 0.0
     r = w - a * mu1
-    if not c_v < np.inf:
-        return 0.0
-    if c_v <= 0.0:
-        return math.copysign(r, u_star)  # rate-independent: μ = μ1
     dmu = a * (mu2 - mu1)
     qa = 1.0 + a * c_v
     qb = 2.5 * phi_c * a * math.sqrt(c_v)
+    if load <= 0.0:
+        return True, u_star, qa, qb, r, dmu, 0.0
+    if w <= a * mu1:
+        return True, 0.0, qa, qb, r, dmu, 0.0
+    if not c_v < np.inf:
+        return True, 0.0, qa, qb, r, dmu, 0.0
+    if c_v <= 0.0:
+        return True, math.copysign(r, u_star), qa, qb, r, dmu, 0.0  # rate-independent: μ1
     # bracket: g(0) = −r < 0 and g ≥ 0 at the root of the quadratic without the middle term
     # (the bracket's lower end is 0, not the root with r − dmu: one square root less; Newton
     # from the upper end stays inside in practice, and bisection of a larger bracket only
     # costs iterations where it does not)
-    hi = _sqrt_root(qa, qb, r)
-    lo = 0.0
-    s = hi
-    for _ in range(60):
-        # g and g' share the denominator D = I0 + Iv: with G = g D (same sign as g),
-        # g/g' = G D/((2 qa s + qb) D² + 2 dmu c_v s I0), one division per iteration
-        iv = c_v * s * s
-        den = i0 + iv
-        g_den = (qa * s * s + qb * s - r) * den + dmu * iv
-        if g_den == 0.0:
-            break
-        if g_den > 0.0:
-            hi = s
-        else:
-            lo = s
-        s_new = s - g_den * den / ((2.0 * qa * s + qb) * den * den + 2.0 * dmu * c_v * s * i0)
-        newton = lo < s_new < hi
-        if not newton:
-            s_new = 0.5 * (lo + hi)
-        ds = s_new - s
-        s = s_new
-        # a Newton step of relative size δ leaves a relative error ≈ K s δ² (quadratic
-        # convergence, K s = s g''/2g' ≲ 60 here): δ ≤ 1e-8 is converged to round-off; a
-        # bisection step is only as good as the bracket
-        if abs(ds) <= (1e-8 if newton else 1e-14) * s:
-            break
-    return math.copysign(s * s, u_star)
+    return False, 0.0, qa, qb, r, dmu, _sqrt_root(qa, qb, r)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _mu_iv_newton(s, lo, hi, qa, qb, r, dmu, c_v, i0):
+    """One safeguarded Newton step of :func:`mu_iv_velocity` on g(s) in the bracket (lo, hi):
+    ``(s, lo, hi, converged)``."""
+    # g and g' share the denominator D = I0 + Iv: with G = g D (same sign as g),
+    # g/g' = G D/((2 qa s + qb) D² + 2 dmu c_v s I0), one division per iteration
+    iv = c_v * s * s
+    den = i0 + iv
+    g_den = (qa * s * s + qb * s - r) * den + dmu * iv
+    if g_den == 0.0:
+        return s, lo, hi, True
+    if g_den > 0.0:
+        hi = s
+    else:
+        lo = s
+    s_new = s - g_den * den / ((2.0 * qa * s + qb) * den * den + 2.0 * dmu * c_v * s * i0)
+    newton = lo < s_new < hi
+    if not newton:
+        s_new = 0.5 * (lo + hi)
+    # a Newton step of relative size δ leaves a relative error ≈ K s δ² (quadratic
+    # convergence, K s = s g''/2g' ≲ 60 here): δ ≤ 1e-8 is converged to round-off; a
+    # bisection step is only as good as the bracket
+    return s_new, lo, hi, abs(s_new - s) <= (1e-8 if newton else 1e-14) * s_new
+
+
+#: Newton steps the batch solve takes for every cell at once (two suffice for most cells,
+#: see :func:`mu_iv_velocity`); cells not converged by then are solved one by one
+BATCH_NEWTON_STEPS = 3
+
+
+@njit(cache=True, error_model="numpy")
+def mu_iv_velocities(u_star, dt, load, c_v, mu1, mu2, i0, phi_c, out, count):
+    """:func:`mu_iv_velocity` (Eqs. 86, 105–107) for the first ``count`` entries of the arrays
+    ``u_star``, ``load``, ``c_v``, into ``out``; the same numbers, bit for bit. A fixed number
+    of Newton steps with the converged entries frozen, written without early exits so that
+    the loop vectorises (the scalar solve is a chain of square roots and divisions that one
+    cell at a time leaves the processor waiting on); entries still unconverged after
+    :data:`BATCH_NEWTON_STEPS` are redone by the scalar solve."""
+    for k in range(count):
+        done, value, qa, qb, r, dmu, s = _mu_iv_start(u_star[k], dt, load[k], c_v[k], mu1, mu2,
+                                                      phi_c)
+        lo, hi = 0.0, s
+        finished = done
+        for _ in range(BATCH_NEWTON_STEPS):
+            s_n, lo_n, hi_n, converged = _mu_iv_newton(s, lo, hi, qa, qb, r, dmu, c_v[k], i0)
+            s = s if finished else s_n
+            lo = lo if finished else lo_n
+            hi = hi if finished else hi_n
+            finished = finished or converged
+        out[k] = value if done else (math.copysign(s * s, u_star[k]) if finished else np.nan)
+    for k in range(count):
+        if out[k] != out[k]:
+            out[k] = mu_iv_velocity(u_star[k], dt, load[k], c_v[k], mu1, mu2, i0, phi_c)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
