@@ -21,7 +21,7 @@ from numba import njit
 
 from graflow.numerics import mixture_params as P
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
-from graflow.physics.mixture import (bulk_velocity, implicit_drag_share_of_phases,
+from graflow.physics.mixture import (implicit_drag_share_of_phases,
                                      mu_iv_velocity)
 
 COULOMB, MU_I = 2, 3
@@ -186,17 +186,30 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
             locked = w == 0.0
     if mixture and hf > 0.0:
         # over-saturated interface (Eqs. 57-59): fluid layer against the mixture bulk
-        um = bulk_velocity(us, uw, hs / hm, p[P.RHO_S], p[P.RHO_F])
-        m1 = p[P.RHO_F] * hf
-        m2 = p[P.RHO_S] * hs + p[P.RHO_F] * hw
+        # masses m1 = ρ^f* h^pf (fluid layer) and m2 = ρ^s* hs + ρ^f* hw (mixture); the bulk
+        # velocity ū^m = (ρ^s* hs ū^s + ρ^f* hw ū^f)/m2 (Eq. 40, bulk_velocity with the 1/h^m
+        # cancelled). The slip dv = ū^pf − ū^m has the Manning coefficient k (1 + m1/m2)
+        # (k h^pf ρ^f* (1/m1 + 1/m2)); the fluid layer gives up the share w1 = m2/(m1 + m2) of
+        # its change, the mixture gains the impulse m1 w1 (dv − dv') per unit area, split
+        # over its phases by their densities. The divisions depend on thicknesses only, not
+        # on the velocities: they stay off the chain of the velocity update
+        rho_s, rho_f = p[P.RHO_S], p[P.RHO_F]
+        m1 = rho_f * hf
+        ms, mw = rho_s * hs, rho_f * hw
+        m2 = ms + mw
+        inv_m2 = 1.0 / m2
+        w1 = m2 / (m1 + m2)
+        per_mass = 1.0 / (rho_f * hm)  # impulse per unit area → ū^f change
+        um = (ms * us + mw * uw) * inv_m2
         dv = uf - um
-        dv_new = manning_velocity(dv, dt, k_fluid * hf * p[P.RHO_F] * (1.0 / m1 + 1.0 / m2))
+        dv_new = manning_velocity(dv, dt, k_fluid * (1.0 + m1 * inv_m2))
         if p[P.SLIP_LIMIT] > 0.5:
-            dv_new = _hyperbolic_slip(dv_new, gc, p[P.RHO_F], m2 / hm, hf + hm)
-        impulse = (dv - dv_new) / (1.0 / m1 + 1.0 / m2)
-        uf -= impulse / m1
-        uw += impulse / (p[P.RHO_F] * hm)
-        us += impulse / (p[P.RHO_S] * hm)
+            dv_new = _hyperbolic_slip(dv_new, gc, rho_f, m2 / hm, hf + hm)
+        change = dv - dv_new
+        uf -= change * w1
+        dm = change * m1 * w1 * per_mass  # impulse/(ρ^f* h^m)
+        uw += dm
+        us += dm * gamma  # impulse/(ρ^s* h^m) = γ impulse/(ρ^f* h^m)
     if hw > 0.0 and k_mix > 0.0:
         uw = manning_velocity(uw - u_wall, dt, k_mix) + u_wall
     if hs > 0.0:

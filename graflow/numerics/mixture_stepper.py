@@ -18,7 +18,7 @@ from numba import njit
 
 from graflow.numerics import mixture_params as P
 from graflow.numerics.boundary import NG
-from graflow.numerics.multilayer import (N_FX, fill_ghosts_stack, fluxes_stack,
+from graflow.numerics.multilayer import (N_FX, NPAIR, ZEROED, fill_ghosts_stack, fluxes_stack,
                                         reconstruct_stack)
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
 from graflow.numerics.mixture_sources import (friction_after_basal, friction_before_basal,
@@ -248,8 +248,10 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r
     """Ghosts, reconstruction, fluxes and the face values R of h^m φ^f (ū^s − ū^f) for the
     state U; returns the largest face speed."""
     fill_ghosts_stack(U, left, right, off_l, off_r)
-    present = reconstruct_stack(U, theta, UL, UR, speed)  # speed: scratch until the fluxes
-    fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, present, sc)
+    zeroed = int(sc[ZEROED, 0])  # pairs whose edge, flux and velocity rows are all zero
+    present = reconstruct_stack(U, theta, UL, UR, speed, zeroed)  # speed: scratch
+    fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, present, sc, zeroed)
+    sc[ZEROED, 0] = (~present) & ((1 << NPAIR) - 1)  # absent now: their rows are zero
     ng = NG
     n = U.shape[1] - 2 * ng
     a = 0.0

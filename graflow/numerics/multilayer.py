@@ -65,13 +65,14 @@ def fill_ghosts_stack(U, left, right, off_left, off_right):
 
 
 @njit(cache=True, error_model="numpy")
-def reconstruct_stack(U, theta, UL, UR, u):
+def reconstruct_stack(U, theta, UL, UR, u, zeroed):
     """Minmod-limited left/right edge values of every row (Eq. 104); each pair's edge
     momentum is then clipped so that its edge velocity lies within the velocities of the
     cell and its neighbours: :func:`graflow.numerics.single_layer.reconstruct` on the pair's
     rows (``u`` is scratch). The rows are passed as 1-D views, so that its loops vectorise as
     they do for one layer (indexing the 2-D arrays in place ran 4.5 times slower per pair).
-    Returns the pairs present anywhere, bit p for pair p."""
+    Returns the pairs present anywhere, bit p for pair p. An absent pair's edges are zeroed
+    unless bit p of ``zeroed`` says they already are (see :func:`fluxes_stack`)."""
     n_tot = U.shape[1]
     mask = 0
     for p in range(NPAIR):
@@ -83,9 +84,10 @@ def reconstruct_stack(U, theta, UL, UR, u):
                 present = True
                 break
         if not present:  # a layer absent everywhere: zero edges (what the clipping gives)
-            for r in (rh, rq):
-                UL[r, :] = 0.0
-                UR[r, :] = 0.0
+            if not zeroed & (1 << p):
+                for r in (rh, rq):
+                    UL[r, :] = 0.0
+                    UR[r, :] = 0.0
             continue
         mask |= 1 << p
         reconstruct(U[rh], U[rq], theta, UL[rh], UR[rh], UL[rq], UR[rq], u)
@@ -95,9 +97,13 @@ def reconstruct_stack(U, theta, UL, UR, u):
 # rows of the face scratch ``fx`` of :func:`fluxes_stack` (shape (N_FX, cells)): the one-sided
 # speeds a⁺, a⁻, 1/(a⁺ − a⁻) (0 where a⁺ − a⁻ ≤ 1e-300), the sound speed √(g cosζ H) and the
 # mixture thickness at the left (−) and right (+) edge of each face, each pair's edge
-# velocities on either side, and two 4-vectors for the wall faces
+# velocities on either side, two 4-vectors for the wall faces, and in ZEROED[0] the pairs
+# (bit p) whose rows of the edge values, of H and of these velocities are known to be zero
+# (written by the caller, graflow.numerics.mixture_stepper._stage, after each evaluation:
+# the pairs then absent; a fresh scratch holds 0, "none known")
 AP, AM, INV, C_M, C_P, HMIX_M, HMIX_P, U_M, U_P, WALL_H, WALL_U = 0, 1, 2, 3, 4, 5, 6, 7, 11, 15, 16
-N_FX = 17
+ZEROED = 17
+N_FX = 18
 
 
 # The passes below run over the faces f = NG − 1 … f1 − 1 from a constant start and index
@@ -163,7 +169,7 @@ def _pair_fluxes(hr, qr, hl, ql, u_m, u_p, hmix_m, hmix_p, mixture, static, gc_e
 
 
 @njit(cache=True, error_model="numpy")
-def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx):
+def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, zeroed):
     """Central-upwind fluxes of all rows through the faces of the interior cells with one
     pair of one-sided speeds per face (Kurganov, Noelle & Petrova 2001). Grains (pairs 0 and
     2) whose edge momenta are both exactly zero get no numerical diffusion (static faces).
@@ -172,8 +178,8 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx):
     mixture-volume flux minus the grain-advected one without their common diffusion, so
     that with the mass transfer the mixture surface moves with its grains
     (Eqs. 72, 76). ``present``: bit p set where pair p is present somewhere (from
-    :func:`reconstruct_stack`; an absent pair's rows of H are 0). ``fx``: scratch (rows
-    above). Each quantity is computed in a pass over all faces on 1-D rows, so that the
+    :func:`reconstruct_stack`; an absent pair's rows of H are 0, and are not written again
+    where bit p of ``zeroed`` says they already are). ``fx``: scratch (rows above). Each quantity is computed in a pass over all faces on 1-D rows, so that the
     loops vectorise (about twice as fast as the face-by-face loop over the 2-D arrays)."""
     ng = NG
     n = UL.shape[1] - 2 * ng
@@ -187,7 +193,7 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx):
         if present & (1 << p):
             _pair_speeds(UR[2 * p], UR[2 * p + 1], UL[2 * p, 1:], UL[2 * p + 1, 1:], fx[C_M],
                          fx[C_P], h_min, fx[U_M + p], fx[U_P + p], fx[AP], fx[AM], f1)
-        else:
+        elif not zeroed & (1 << p):
             fx[U_M + p, :] = 0.0
             fx[U_P + p, :] = 0.0
     ap, am, inv = fx[AP], fx[AM], fx[INV]
@@ -201,7 +207,7 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx):
                          fx[U_M + p], fx[U_P + p], fx[HMIX_M], fx[HMIX_P], p >= MIX_S,
                          p == GRAIN or p == MIX_S, gc_e, ap, am, inv, H[2 * p], H[2 * p + 1],
                          f1)
-        else:
+        elif not zeroed & (1 << p):
             H[2 * p, :] = 0.0
             H[2 * p + 1, :] = 0.0
     hw_m, hw_p = UR[2 * MIX_F], UL[2 * MIX_F]
