@@ -255,7 +255,8 @@ BATCH_NEWTON_STEPS = 3
 
 @njit(cache=True, error_model="numpy")
 def mu_iv_velocities(u_star, dt, load, c_v, mu1, mu2, i0, phi_c, out, count):
-    """:func:`mu_iv_velocity` (Eqs. 86, 105–107) for the first ``count`` entries of the arrays
+    """:func:`mu_iv_velocity` (μ(Iv) of Eq. 86, stopping rule of Eqs. 105–107) for the first
+    ``count`` entries of the arrays
     ``u_star``, ``load``, ``c_v``, into ``out``; the same numbers, bit for bit. A fixed number
     of Newton steps with the converged entries frozen, written without early exits so that
     the loop vectorises (the scalar solve is a chain of square roots and divisions that one

@@ -5,6 +5,8 @@ the (p_b, tanψ) pair solves Eqs. 73 and 80 together, μ(Iv) friction never reve
 import inspect
 import math
 
+import numpy as np
+
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -13,7 +15,8 @@ from graflow.physics.mixture import (IV_MAX, basal_particle_pressure, bulk_veloc
                                      dilatancy_source, drag_coefficient, drag_per_area,
                                      implicit_drag_share, implicit_drag_share_of_phases,
                                      mixture_shear_rate,
-                                     mu_iv_velocity, mu_of_viscous_number, viscous_number)
+                                     mu_iv_velocities, mu_iv_velocity, mu_of_viscous_number,
+                                     viscous_number)
 
 G = 9.81
 # Table 2 (Ceccato et al. 2020 case) of the paper, via model-notes
@@ -348,8 +351,42 @@ def test_every_public_function_names_its_equation():
     public = [(name, getattr(obj, "py_func", obj)) for name, obj in vars(mixture).items()
               if not name.startswith("_") and callable(obj)]
     own = [(name, f) for name, f in public if inspect.getmodule(f) is mixture]
-    # the closures the two-phase kernels call, and the reference forms drag_coefficient,
-    # drag_per_area and implicit_drag_share
-    assert len(own) == 11
+    # the closures the two-phase kernels call (mu_iv_velocities the batch form of
+    # mu_iv_velocity), and the reference forms drag_coefficient, drag_per_area and
+    # implicit_drag_share
+    assert len(own) == 12
     for name, f in own:
         assert f.__doc__ and "Eq." in f.__doc__, name
+
+
+@settings(deadline=None, max_examples=200)
+@given(st.lists(st.tuples(st.floats(-20, 20), st.floats(-1.0, 50.0), st.floats(0.0, 1e3)),
+                min_size=1, max_size=40),
+       st.sampled_from([1e-5, 1e-3, 0.1, 10.0]))
+def test_batch_mu_iv_is_the_scalar_solve_bit_for_bit(entries, dt):
+    # the batch solve (fixed Newton steps, converged entries frozen, stragglers redone one by
+    # one) returns exactly the scalar solve's numbers: same start, same steps, same stop
+    u, load, c_v = (np.array(column, dtype=float) for column in zip(*entries))
+    c_v[::3] = np.inf if len(c_v) > 2 else c_v[::3]  # p_b = 0: grains stopped
+    out = np.full(len(u) + 1, -7.0)
+    mu_iv_velocities(u, dt, load, c_v, MU1, MU2, I0, PHI_C, out, len(u))
+    ref = [mu_iv_velocity(u[k], dt, load[k], c_v[k], MU1, MU2, I0, PHI_C) for k in range(len(u))]
+    assert out[:-1].tolist() == ref
+    assert out[-1] == -7.0  # only the first `count` entries are written
+
+
+def test_batch_mu_iv_redoes_unconverged_entries():
+    # a root that needs more Newton steps than the batch takes (BATCH_NEWTON_STEPS): the
+    # scalar solve finishes it, with the same result
+    u, load, c_v = np.array([3.0, 0.5]), np.array([9.0, 9.0]), np.array([1e6, 1e-3])
+    done, _, qa, qb, r, dmu, s = mixture._mu_iv_start.py_func(u[0], 0.3, load[0], c_v[0], MU1,
+                                                              MU2, PHI_C)
+    lo, hi, steps, converged = 0.0, s, 0, done
+    while not converged:
+        steps += 1
+        s, lo, hi, converged = mixture._mu_iv_newton.py_func(s, lo, hi, qa, qb, r, dmu, c_v[0], I0)
+    assert steps > mixture.BATCH_NEWTON_STEPS  # the entry does reach the fallback
+    out = np.zeros(2)
+    mu_iv_velocities(u, 0.3, load, c_v, MU1, MU2, I0, PHI_C, out, 2)
+    for k in range(2):
+        assert out[k] == mu_iv_velocity(u[k], 0.3, load[k], c_v[k], MU1, MU2, I0, PHI_C)
