@@ -28,7 +28,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 
-KERNEL_MODULES = ("mixture_stepper", "mixture_sources", "multilayer", "reconstruction",
+KERNEL_MODULES = ("mixture_stepper", "mixture_sources", "multilayer", "single_layer",
+                  "reconstruction",
                   "boundary", "mixture", "friction")
 LIBM = ("cbrt", "expm1", "exp", "log", "pow")  # libm calls made by the kernels
 
