@@ -35,7 +35,8 @@ ROWS = 8
 # the velocities, drag share and locking that friction_after_basal needs
 KF_FLUID, KF_MIX = 0, 1
 B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2, 12)
-N_KF = 12
+KF_PB, KF_TANPSI = 12, 13  # p_b and tanψ of the stage's input state (_pressures)
+N_KF = 14
 from graflow.numerics.stepper import POSITIVITY_CFL, SPEED_TOL  # noqa: E402
 
 
@@ -71,6 +72,27 @@ def pressure_and_dilatancy(hm, phi_s, us, gc, p):
 
 
 @njit(cache=True, error_model="numpy")
+def _pressures(hs_row, qs_row, hw_row, gc_c, u_wall, h_min, rho_s, rho_f, eta, d, phi_c, k2,
+               k3, k4, dilatancy, m, p_b, tan_psi):
+    """(p_b, tanψ) of Eqs. 73, 79–80 of the first m entries of the rows (the interior cells,
+    passed as views from the first one) where the mixture is thicker than h_min (0
+    elsewhere), from the stage's input state, the shear relative to the bed (as
+    :func:`update_stack`): a pass of its own, so that it vectorises (inside the update loop
+    its square root and divisions were a chain one cell long; the same loop from index 2
+    instead of 0 did not vectorise either: 9.9 against 1.9 ns per cell)."""
+    for j in range(m):
+        hs = hs_row[j]
+        hm = hs + hw_row[j]
+        wet = hm > h_min
+        hm_safe = hm if wet else 1.0
+        us = (qs_row[j] / hs if hs > 0.0 else 0.0) - u_wall[j]
+        pb, tp, _ = basal_particle_pressure(hm_safe, hs / hm_safe, us, rho_s, rho_f, gc_c[j],
+                                            eta, d, phi_c, k2, k3, k4, dilatancy)
+        p_b[j] = pb if wet else 0.0
+        tan_psi[j] = tp if wet else 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta, p,
                  Uout, kf, e, bad):
     """One stage U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells (L: fluxes,
@@ -90,6 +112,9 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
     batch = 0  # cells whose μ(Iv) basal friction is solved together (rows B_* of kf)
     code = OK
     neg_value = 0.0
+    _pressures(U[4, ng:], U[5, ng:], U[6, ng:], gc_c[ng:], geo[3, ng:], h_min, p[P.RHO_S],
+               p[P.RHO_F], p[P.ETA], p[P.DIAM], p[P.PHI_C], p[P.K2], p[P.K3], p[P.K4],
+               p[P.DILATANCY] > 0.5, n, kf[KF_PB, ng:], kf[KF_TANPSI, ng:])
     # φ^s of the cells j − 1, j (rolled along the loop: one division per cell)
     phi_next = _phi_s(U, ng - 1)
     phi_here = _phi_s(U, ng)
@@ -136,7 +161,7 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             # shear across the mixture is relative to the bed, which moves in a drum (as the
             # basal friction, numerics.mixture_sources.layer_friction)
             us = _vel(hs, U[5, j]) - geo[3, j]
-            p_b, tan_psi, _ = pressure_and_dilatancy(hm, phi, us, gc, p)
+            p_b, tan_psi = kf[KF_PB, j], kf[KF_TANPSI, j]  # pressure_and_dilatancy, above
             s_rate = 3.0 * abs(us) * tan_psi  # h^m γ̇ tanψ with γ̇ = 3|ū^s|/h^m, Eq. 85
         elif hs > 0.0:
             # a mixture film below h_min: no dilatancy, but its grains keep the friction of

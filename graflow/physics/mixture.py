@@ -113,11 +113,10 @@ def basal_particle_pressure(h, phi_s, us, rho_s, rho_f, gc, eta, d, phi_c, k2, k
     - h ≤ 0: (0, 0, 0).
     Without dilatancy: (P0, 0, 0) (Eq. 79).
     """
-    if h <= 0.0:
-        return 0.0, 0.0, 0.0
+    # every case is computed and the result selected at the end (no early return), so that a
+    # loop over cells vectorises (numerics.mixture_stepper._pressures); the unselected
+    # values may be inf or NaN
     p0 = max((rho_s - rho_f) * h * phi_s * gc, 0.0)
-    if not dilatancy:
-        return p0, 0.0, 0.0
     speed = abs(us)
     phi_f = 1.0 - phi_s
     e = k4 * 150.0 * eta * phi_s * phi_s / (phi_f * phi_f * phi_f * d * d) * h * speed
@@ -126,15 +125,16 @@ def basal_particle_pressure(h, phi_s, us, rho_s, rho_f, gc, eta, d, phi_c, k2, k
     lin = p0 + e * a  # p² − lin p − c = 0
     c = e * b  # ≥ 0
     root = math.sqrt(lin * lin + 4.0 * c)
-    if lin >= 0.0:
-        p_b = 0.5 * (lin + root)
-    else:
-        p_b = 2.0 * c / (root - lin)  # root − lin > 0: no cancellation
-    if p_b <= 0.0:
-        if e > 0.0:  # full liquefaction (c = 0, lin < 0)
-            return 0.0, a, p0
-        return 0.0, a, 0.0
+    # root − lin > 0 where lin < 0: no cancellation
+    p_b = 0.5 * (lin + root) if lin >= 0.0 else 2.0 * c / (root - lin)
     tan_psi = a + b / p_b
+    if h <= 0.0:
+        return 0.0, 0.0, 0.0
+    if not dilatancy:
+        return p0, 0.0, 0.0
+    if p_b <= 0.0:
+        # full liquefaction (c = 0, lin < 0), or no particle pressure under shear
+        return 0.0, a, (p0 if e > 0.0 else 0.0)
     return p_b, tan_psi, -e * tan_psi
 
 
