@@ -14,16 +14,20 @@ off where it is not positive, the layer then leaves the bed); ``h`` thickness [m
 
 import math
 
-import numpy as np
 from numba import njit
+
+from graflow.physics.elementary import inverse_cube_root
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def manning_coefficient(h, g, n_manning, h_min):
     """k = g n² / h^{4/3} [m-1] of Eq. 71 with C^f = g n² / h^{1/3} (model-notes typo 2);
-    the thickness is floored at h_min."""
-    hh = max(h, h_min)
-    return g * n_manning * n_manning / (hh * np.cbrt(hh))
+    the thickness is floored at h_min. h^{-4/3} = (h^{-1/3})⁴ by
+    :func:`graflow.physics.elementary.inverse_cube_root` (no libm call, no division; k to
+    ~7 ulp of g n²/(h·cbrt(h)))."""
+    r = inverse_cube_root(max(h, h_min))
+    r2 = r * r
+    return g * n_manning * n_manning * (r2 * r2)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
