@@ -72,6 +72,31 @@ def pressure_and_dilatancy(hm, phi_s, us, gc, p):
 
 
 @njit(cache=True, error_model="numpy")
+def _occupied_range(U, U0, ng, n):
+    """The interior cells [j0, j1) within one cell of a cell (ghosts included) where U or U0
+    holds a thickness other than 0 (NaN counts as held, so that a failure is not lost);
+    (ng, ng) where there is none."""
+    n_tot = U.shape[1]
+    first = n_tot
+    for j in range(n_tot):
+        if (U[0, j] != 0.0 or U[2, j] != 0.0 or U[4, j] != 0.0 or U[6, j] != 0.0
+                or U0[0, j] != 0.0 or U0[2, j] != 0.0 or U0[4, j] != 0.0 or U0[6, j] != 0.0):
+            first = j
+            break
+    if first == n_tot:
+        return ng, ng
+    last = first
+    for k in range(n_tot - 1, first, -1):
+        if (U[0, k] != 0.0 or U[2, k] != 0.0 or U[4, k] != 0.0 or U[6, k] != 0.0
+                or U0[0, k] != 0.0 or U0[2, k] != 0.0 or U0[4, k] != 0.0 or U0[6, k] != 0.0):
+            last = k
+            break
+    j0 = min(max(first - 1, ng), ng + n)
+    j1 = max(min(last + 2, ng + n), j0)
+    return j0, j1
+
+
+@njit(cache=True, error_model="numpy")
 def _pressures(hs_row, qs_row, hw_row, gc_c, u_wall, h_min, rho_s, rho_f, eta, d, phi_c, k2,
                k3, k4, dilatancy, m, p_b, tan_psi):
     """(p_b, tanψ) of Eqs. 73, 79–80 of the first m entries of the rows (the interior cells,
@@ -112,13 +137,23 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
     batch = 0  # cells whose μ(Iv) basal friction is solved together (rows B_* of kf)
     code = OK
     neg_value = 0.0
-    _pressures(U[4, ng:], U[5, ng:], U[6, ng:], gc_c[ng:], geo[3, ng:], h_min, p[P.RHO_S],
+    # cells farther than one cell from any layer of U or U0 (ghosts included) get no flux and
+    # no source: their result is zero, exactly what the loop below would give them
+    j0, j1 = _occupied_range(U, U0, ng, n)
+    for r in range(ROWS):
+        Uout[r, ng:j0] = 0.0
+        Uout[r, j1:ng + n] = 0.0
+    kf[KF_FLUID, ng:j0] = 0.0
+    kf[KF_FLUID, j1:ng + n] = 0.0
+    kf[KF_MIX, ng:j0] = 0.0
+    kf[KF_MIX, j1:ng + n] = 0.0
+    _pressures(U[4, j0:], U[5, j0:], U[6, j0:], gc_c[j0:], geo[3, j0:], h_min, p[P.RHO_S],
                p[P.RHO_F], p[P.ETA], p[P.DIAM], p[P.PHI_C], p[P.K2], p[P.K3], p[P.K4],
-               p[P.DILATANCY] > 0.5, n, kf[KF_PB, ng:], kf[KF_TANPSI, ng:])
+               p[P.DILATANCY] > 0.5, j1 - j0, kf[KF_PB, j0:], kf[KF_TANPSI, j0:])
     # φ^s of the cells j − 1, j (rolled along the loop: one division per cell)
-    phi_next = _phi_s(U, ng - 1)
-    phi_here = _phi_s(U, ng)
-    for j in range(ng, ng + n):
+    phi_next = _phi_s(U, j0 - 1)
+    phi_here = _phi_s(U, j0)
+    for j in range(j0, j1):
         phi_left, phi = phi_next, phi_here
         phi_right = _phi_s(U, j + 1)
         phi_next, phi_here = phi, phi_right
@@ -232,7 +267,7 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
                 Uout[r, j] = e[r]
     # the checks, cell by cell in order: the first failure counts (a negative Euler-stage
     # thickness found above, or a non-finite or negative result before it)
-    for j in range(ng, ng + n):
+    for j in range(j0, j1):
         if code != OK and bad[0] == j - ng:
             if code == NEGATIVE_THICKNESS:
                 Uout[bad[2], j] = neg_value  # the Euler-stage value that failed the check
