@@ -37,7 +37,7 @@ KF_FLUID, KF_MIX = 0, 1
 B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2, 12)
 KF_PB, KF_TANPSI = 12, 13  # p_b and tanψ of the stage's input state (_pressures)
 N_KF = 14
-from graflow.numerics.stepper import POSITIVITY_CFL, SPEED_TOL  # noqa: E402
+from graflow.numerics.stepper import POSITIVITY_CFL, SPEED_TOL, occupied_range  # noqa: E402
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -74,26 +74,15 @@ def pressure_and_dilatancy(hm, phi_s, us, gc, p):
 @njit(cache=True, error_model="numpy")
 def _occupied_range(U, U0, ng, n):
     """The interior cells [j0, j1) within one cell of a cell (ghosts included) where U or U0
-    holds a thickness other than 0 (NaN counts as held, so that a failure is not lost);
+    holds a thickness (:func:`graflow.numerics.stepper.occupied_range` of each pair, joined);
     (ng, ng) where there is none."""
-    n_tot = U.shape[1]
-    first = n_tot
-    for j in range(n_tot):
-        if (U[0, j] != 0.0 or U[2, j] != 0.0 or U[4, j] != 0.0 or U[6, j] != 0.0
-                or U0[0, j] != 0.0 or U0[2, j] != 0.0 or U0[4, j] != 0.0 or U0[6, j] != 0.0):
-            first = j
-            break
-    if first == n_tot:
-        return ng, ng
-    last = first
-    for k in range(n_tot - 1, first, -1):
-        if (U[0, k] != 0.0 or U[2, k] != 0.0 or U[4, k] != 0.0 or U[6, k] != 0.0
-                or U0[0, k] != 0.0 or U0[2, k] != 0.0 or U0[4, k] != 0.0 or U0[6, k] != 0.0):
-            last = k
-            break
-    j0 = min(max(first - 1, ng), ng + n)
-    j1 = max(min(last + 2, ng + n), j0)
-    return j0, j1
+    j0, j1 = ng + n, ng
+    for p in range(NPAIR):
+        a, b = occupied_range(U[2 * p], U0[2 * p], ng, n)
+        if b > a:
+            j0 = min(j0, a)
+            j1 = max(j1, b)
+    return (j0, j1) if j1 > j0 else (ng, ng)
 
 
 @njit(cache=True, error_model="numpy")

@@ -82,6 +82,29 @@ def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa
 
 
 @njit(cache=True, error_model="numpy")
+def occupied_range(h, h0, ng, n):
+    """The interior cells [j0, j1) within one cell of a cell (ghosts included) where h or h0
+    is not 0 (NaN counts as held, so that a failure is not lost); (ng, ng) where there is
+    none. A cell two or more cells from every held one has empty neighbours, zero edge
+    values (the minmod slope of an empty cell is 0) and so no flux."""
+    n_tot = h.shape[0]
+    first = n_tot
+    for j in range(n_tot):
+        if h[j] != 0.0 or h0[j] != 0.0:
+            first = j
+            break
+    if first == n_tot:
+        return ng, ng
+    last = first
+    for k in range(n_tot - 1, first, -1):
+        if h[k] != 0.0 or h0[k] != 0.0:
+            last = k
+            break
+    j0 = min(max(first - 1, ng), ng + n)
+    return j0, max(min(last + 2, ng + n), j0)
+
+
+@njit(cache=True, error_model="numpy")
 def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c, hoop,
            u_wall, h_min, g, law, p0, p1, p2, p3, p4, h_out, q_out, kf, bad):
     """One stage: U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells.
@@ -104,7 +127,21 @@ def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r
     dt_f = a1 * dt
     neg_tol = -1e-9 * h_min
     code = OK
-    for j in range(ng, ng + n):
+    # cells farther than one cell from any thickness of h or h0 (ghosts included) get no
+    # flux: their result is zero (and, in the first stage, Manning's k of h_min), exactly
+    # what the loop gives them; a dry bed ahead of a front is not visited
+    j0, j1 = occupied_range(h, h0, ng, n)
+    for j in range(ng, j0):
+        h_out[j] = 0.0
+        q_out[j] = 0.0
+    for j in range(j1, ng + n):
+        h_out[j] = 0.0
+        q_out[j] = 0.0
+    if law == MANNING and a0 == 0.0:
+        k_dry = manning_coefficient(0.0, g, p0, h_min)
+        kf[ng:j0] = k_dry
+        kf[j1:ng + n] = k_dry
+    for j in range(j0, j1):
         he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
         qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r_c[j]
               + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
