@@ -37,7 +37,8 @@ KF_FLUID, KF_MIX = 0, 1
 B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2, 12)
 KF_PB, KF_TANPSI = 12, 13  # p_b and tanψ of the stage's input state (_pressures)
 N_KF = 14
-from graflow.numerics.stepper import POSITIVITY_CFL, SPEED_TOL, occupied_range  # noqa: E402
+from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, held_span,  # noqa: E402
+                                      occupied_range)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -297,12 +298,22 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r
     """Ghosts, reconstruction, fluxes and the face values R of h^m φ^f (ū^s − ū^f) for the
     state U; returns the largest face speed."""
     fill_ghosts_stack(U, left, right, off_l, off_r)
-    zeroed = int(sc[ZEROED, 0])  # pairs whose edge, flux and velocity rows are all zero
-    present = reconstruct_stack(U, theta, UL, UR, speed, zeroed)  # speed: scratch
-    fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, present, sc, zeroed)
-    sc[ZEROED, 0] = (~present) & ((1 << NPAIR) - 1)  # absent now: their rows are zero
     ng = NG
     n = U.shape[1] - 2 * ng
+    n_tot = U.shape[1]
+    # the cells (ghosts included) from the first to the last that hold a thickness: only
+    # their edges and the faces next to them can be other than zero
+    first, last = n_tot, -1
+    for p_ in range(NPAIR):
+        a_, b_ = held_span(U[2 * p_])
+        first = min(first, a_)
+        last = max(last, b_)
+    zeroed = int(sc[ZEROED, 0])  # pairs whose edge, flux and velocity rows are all zero
+    present = reconstruct_stack(U, theta, UL, UR, speed, zeroed, max(first - 1, 1),
+                                min(last + 2, n_tot - 1))  # speed: scratch
+    fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, present, sc, zeroed,
+                 max(first - 1, ng - 1), min(last + 1, ng + n))
+    sc[ZEROED, 0] = (~present) & ((1 << NPAIR) - 1)  # absent now: their rows are zero
     a = 0.0
     for f in range(ng - 1, ng + n):
         a = max(a, speed[f])

@@ -65,14 +65,16 @@ def fill_ghosts_stack(U, left, right, off_left, off_right):
 
 
 @njit(cache=True, error_model="numpy")
-def reconstruct_stack(U, theta, UL, UR, u, zeroed):
+def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1):
     """Minmod-limited left/right edge values of every row (Eq. 104); each pair's edge
     momentum is then clipped so that its edge velocity lies within the velocities of the
     cell and its neighbours: :func:`graflow.numerics.single_layer.reconstruct` on the pair's
     rows (``u`` is scratch). The rows are passed as 1-D views, so that its loops vectorise as
     they do for one layer (indexing the 2-D arrays in place ran 4.5 times slower per pair).
-    Returns the pairs present anywhere, bit p for pair p. An absent pair's edges are zeroed
-    unless bit p of ``zeroed`` says they already are (see :func:`fluxes_stack`)."""
+    Only the cells [c0, c1) are reconstructed (1 ≤ c0, c1 ≤ cells − 1; the caller's range of
+    cells next to a held thickness: the others' edges are not read). Returns the pairs
+    present anywhere, bit p for pair p. An absent pair's edges are zeroed unless bit p of
+    ``zeroed`` says they already are (see :func:`fluxes_stack`)."""
     n_tot = U.shape[1]
     mask = 0
     for p in range(NPAIR):
@@ -90,7 +92,10 @@ def reconstruct_stack(U, theta, UL, UR, u, zeroed):
                     UR[r, :] = 0.0
             continue
         mask |= 1 << p
-        reconstruct(U[rh], U[rq], theta, UL[rh], UR[rh], UL[rq], UR[rq], u)
+        if c1 > c0:  # views of the cells c0 − 1 … c1: their inner cells are c0 … c1 − 1
+            a, b = c0 - 1, c1 + 1
+            reconstruct(U[rh, a:b], U[rq, a:b], theta, UL[rh, a:b], UR[rh, a:b], UL[rq, a:b],
+                        UR[rq, a:b], u[a:b])
     return mask
 
 
@@ -169,7 +174,25 @@ def _pair_fluxes(hr, qr, hl, ql, u_m, u_p, hmix_m, hmix_p, mixture, static, gc_e
 
 
 @njit(cache=True, error_model="numpy")
-def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, zeroed):
+def _face_weights(ap, am, speed, inv, f1):
+    """The face speed bound max(a⁺, −a⁻) and 1/(a⁺ − a⁻) (0 where a⁺ − a⁻ ≤ 1e-300)."""
+    for f in range(NG - 1, f1):
+        denom = ap[f] - am[f]
+        speed[f] = max(ap[f], -am[f])
+        inv[f] = 1.0 / denom if denom > 1e-300 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _relative_flux(hw_m, hw_p, us_m, us_p, uw_m, uw_p, ap, am, inv, HR, f1):
+    """(a⁺R⁻ − a⁻R⁺)/(a⁺ − a⁻) with R = h^m φ^f (ū^s − ū^f) at either edge."""
+    for f in range(NG - 1, f1):
+        r_m = max(hw_m[f], 0.0) * (us_m[f] - uw_m[f])
+        r_p = max(hw_p[f], 0.0) * (us_p[f] - uw_p[f])
+        HR[f] = (ap[f] * r_m - am[f] * r_p) * inv[f]
+
+
+@njit(cache=True, error_model="numpy")
+def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, zeroed, fa, fb):
     """Central-upwind fluxes of all rows through the faces of the interior cells with one
     pair of one-sided speeds per face (Kurganov, Noelle & Petrova 2001). Grains (pairs 0 and
     2) whose edge momenta are both exactly zero get no numerical diffusion (static faces).
@@ -179,50 +202,62 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, ze
     that with the mass transfer the mixture surface moves with its grains
     (Eqs. 72, 76). ``present``: bit p set where pair p is present somewhere (from
     :func:`reconstruct_stack`; an absent pair's rows of H are 0, and are not written again
-    where bit p of ``zeroed`` says they already are). ``fx``: scratch (rows above). Each quantity is computed in a pass over all faces on 1-D rows, so that the
-    loops vectorise (about twice as fast as the face-by-face loop over the 2-D arrays)."""
+    where bit p of ``zeroed`` says they already are). ``fx``: scratch (rows above).
+    Only the faces [fa, fb) ⊂ [NG − 1, NG + n) are computed, the caller's range of faces
+    next to a held thickness; the others get zero fluxes and speeds (what an empty pair of
+    edges gives). Each quantity is computed in a pass over the faces on 1-D rows, so that
+    the loops vectorise (about twice as fast as the face-by-face loop over the 2-D arrays)."""
     ng = NG
     n = UL.shape[1] - 2 * ng
-    f0, f1 = ng - 1, ng + n
-    # the right edge of face f is UL[:, f + 1]: shifted views index it at f
-    _face_totals(UR[0], UR[2], UR[4], UR[6], gc_e, f1, fx[C_M], fx[HMIX_M])
-    _face_totals(UL[0, 1:], UL[2, 1:], UL[4, 1:], UL[6, 1:], gc_e, f1, fx[C_P], fx[HMIX_P])
-    fx[AP, :] = 0.0
-    fx[AM, :] = 0.0
+    for r in range(2 * NPAIR):
+        H[r, ng - 1:fa] = 0.0
+        H[r, fb:ng + n] = 0.0
+    HR[ng - 1:fa] = 0.0
+    HR[fb:ng + n] = 0.0
+    speed[ng - 1:fa] = 0.0
+    speed[fb:ng + n] = 0.0
     for p in range(NPAIR):
-        if present & (1 << p):
-            _pair_speeds(UR[2 * p], UR[2 * p + 1], UL[2 * p, 1:], UL[2 * p + 1, 1:], fx[C_M],
-                         fx[C_P], h_min, fx[U_M + p], fx[U_P + p], fx[AP], fx[AM], f1)
-        elif not zeroed & (1 << p):
+        if not present & (1 << p) and not zeroed & (1 << p):
             fx[U_M + p, :] = 0.0
             fx[U_P + p, :] = 0.0
-    ap, am, inv = fx[AP], fx[AM], fx[INV]
-    for f in range(f0, f1):
-        denom = ap[f] - am[f]
-        speed[f] = max(ap[f], -am[f])
-        inv[f] = 1.0 / denom if denom > 1e-300 else 0.0
-    for p in range(NPAIR):
-        if present & (1 << p):
-            _pair_fluxes(UR[2 * p], UR[2 * p + 1], UL[2 * p, 1:], UL[2 * p + 1, 1:],
-                         fx[U_M + p], fx[U_P + p], fx[HMIX_M], fx[HMIX_P], p >= MIX_S,
-                         p == GRAIN or p == MIX_S, gc_e, ap, am, inv, H[2 * p], H[2 * p + 1],
-                         f1)
-        elif not zeroed & (1 << p):
             H[2 * p, :] = 0.0
             H[2 * p + 1, :] = 0.0
-    hw_m, hw_p = UR[2 * MIX_F], UL[2 * MIX_F]
-    us_m, us_p = fx[U_M + MIX_S], fx[U_P + MIX_S]
-    uw_m, uw_p = fx[U_M + MIX_F], fx[U_P + MIX_F]
-    for f in range(f0, f1):
-        r_m = max(hw_m[f], 0.0) * (us_m[f] - uw_m[f])
-        r_p = max(hw_p[f + 1], 0.0) * (us_p[f] - uw_p[f])
-        HR[f] = (ap[f] * r_m - am[f] * r_p) * inv[f]
+    if fb > fa:
+        # views shifted by s: their index NG − 1 is face fa; the right edge of face f is
+        # UL[:, f + 1] and its g cosζ gc_e[f + 1]
+        s = fa - (ng - 1)
+        f1 = fb - s
+        ap, am, inv = fx[AP, s:], fx[AM, s:], fx[INV, s:]
+        _face_totals(UR[0, s:], UR[2, s:], UR[4, s:], UR[6, s:], gc_e[s:], f1, fx[C_M, s:],
+                     fx[HMIX_M, s:])
+        _face_totals(UL[0, s + 1:], UL[2, s + 1:], UL[4, s + 1:], UL[6, s + 1:], gc_e[s:], f1,
+                     fx[C_P, s:], fx[HMIX_P, s:])
+        fx[AP, fa:fb] = 0.0
+        fx[AM, fa:fb] = 0.0
+        for p in range(NPAIR):
+            if present & (1 << p):
+                _pair_speeds(UR[2 * p, s:], UR[2 * p + 1, s:], UL[2 * p, s + 1:],
+                             UL[2 * p + 1, s + 1:], fx[C_M, s:], fx[C_P, s:], h_min,
+                             fx[U_M + p, s:], fx[U_P + p, s:], ap, am, f1)
+        _face_weights(ap, am, speed[s:], inv, f1)
+        for p in range(NPAIR):
+            if present & (1 << p):
+                _pair_fluxes(UR[2 * p, s:], UR[2 * p + 1, s:], UL[2 * p, s + 1:],
+                             UL[2 * p + 1, s + 1:], fx[U_M + p, s:], fx[U_P + p, s:],
+                             fx[HMIX_M, s:], fx[HMIX_P, s:], p >= MIX_S,
+                             p == GRAIN or p == MIX_S, gc_e[s:], ap, am, inv, H[2 * p, s:],
+                             H[2 * p + 1, s:], f1)
+        _relative_flux(UR[2 * MIX_F, s:], UL[2 * MIX_F, s + 1:], fx[U_M + MIX_S, s:],
+                       fx[U_P + MIX_S, s:], fx[U_M + MIX_F, s:], fx[U_P + MIX_F, s:], ap, am,
+                       inv, HR[s:], f1)
     hp_, up_ = fx[WALL_H], fx[WALL_U]
     for end in range(2):
         code = left if end == 0 else right
         if code != WALL:
             continue
         f = ng - 1 if end == 0 else ng + n - 1
+        if f < fa or f >= fb:
+            continue  # an empty wall cell: no flux (zeroed above)
         j = ng if end == 0 else f
         E = UL if end == 0 else UR
         sign = -1.0 if end == 0 else 1.0

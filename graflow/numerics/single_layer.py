@@ -60,20 +60,10 @@ def _wall_flux(h, q, gc, h_min):
 
 
 @njit(cache=True, error_model="numpy")
-def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed):
-    """Central-upwind fluxes through the faces of the interior cells, and the local speed
-    bound max(a⁺, −a⁻) at each face.
-
-    a⁺ = max(ū⁻ + c⁻, ū⁺ + c⁺, 0), a⁻ = min(ū⁻ − c⁻, ū⁺ − c⁺, 0), c = √(g cosζ h): the exact
-    eigenvalues ū ± c of the flux Jacobian, so the bound is never below the true speed.
-    With ``static_faces`` (frictional media) a face whose two edge momenta are both exactly
-    zero gets no numerical diffusion: grains held by friction stay exactly at rest.
-    A wall face carries no mass whatever the ghost cells hold.
-    """
-    ng = NG
-    n_tot = hl.shape[0]
-    n = n_tot - 2 * ng
-    for f in range(ng - 1, ng + n):
+def _face_fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1):
+    """The faces NG − 1 … f1 − 1 of :func:`fluxes` (from a constant start, so that the loop
+    vectorises; the caller passes views shifted to its first face)."""
+    for f in range(NG - 1, f1):
         gc = gc_e[f + 1]
         hm = max(hr[f], 0.0)
         hp = max(hl[f + 1], 0.0)
@@ -99,14 +89,43 @@ def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed
             Hh[f] = 0.0
             Hq[f] = 0.0
         speed[f] = max(ap, -am)
-    if left == WALL:
+
+
+@njit(cache=True, error_model="numpy")
+def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed, fa,
+           fb):
+    """Central-upwind fluxes through the faces of the interior cells, and the local speed
+    bound max(a⁺, −a⁻) at each face.
+
+    a⁺ = max(ū⁻ + c⁻, ū⁺ + c⁺, 0), a⁻ = min(ū⁻ − c⁻, ū⁺ − c⁺, 0), c = √(g cosζ h): the exact
+    eigenvalues ū ± c of the flux Jacobian, so the bound is never below the true speed.
+    With ``static_faces`` (frictional media) a face whose two edge momenta are both exactly
+    zero gets no numerical diffusion: grains held by friction stay exactly at rest.
+    A wall face carries no mass whatever the ghost cells hold. Only the faces [fa, fb) are
+    computed (the caller's faces next to a held thickness); the others get zero fluxes and
+    speeds, what a pair of empty edges gives.
+    """
+    ng = NG
+    n_tot = hl.shape[0]
+    n = n_tot - 2 * ng
+    Hh[ng - 1:fa] = 0.0
+    Hh[fb:ng + n] = 0.0
+    Hq[ng - 1:fa] = 0.0
+    Hq[fb:ng + n] = 0.0
+    speed[ng - 1:fa] = 0.0
+    speed[fb:ng + n] = 0.0
+    if fb > fa:
+        s = fa - (ng - 1)
+        _face_fluxes(hl[s:], hr[s:], ql[s:], qr[s:], gc_e[s:], h_min, static_faces, Hh[s:],
+                     Hq[s:], speed[s:], fb - s)
+    if left == WALL and fa <= ng - 1:
         f = ng - 1
         hw = max(hl[ng], 0.0)
         Hh[f] = 0.0
         flux, a = _wall_flux(hw, -ql[ng], gc_e[ng], h_min)
         Hq[f] = flux
         speed[f] = a
-    if right == WALL:
+    if right == WALL and fb >= ng + n:
         f = ng + n - 1
         hw = max(hr[f], 0.0)
         Hh[f] = 0.0

@@ -82,6 +82,19 @@ def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa
 
 
 @njit(cache=True, error_model="numpy")
+def held_span(h):
+    """(first, last): the first and last index where h is not 0 (NaN counts as held);
+    (len(h), −1) where there is none."""
+    n_tot = h.shape[0]
+    for j in range(n_tot):
+        if h[j] != 0.0:
+            for k in range(n_tot - 1, j - 1, -1):
+                if h[k] != 0.0:
+                    return j, k
+    return n_tot, -1
+
+
+@njit(cache=True, error_model="numpy")
 def occupied_range(h, h0, ng, n):
     """The interior cells [j0, j1) within one cell of a cell (ghosts included) where h or h0
     is not 0 (NaN counts as held, so that a failure is not lost); (ng, ng) where there is
@@ -191,9 +204,18 @@ def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, ri
                theta, h_min, static_faces):
     """Ghosts, reconstruction and fluxes of the state (h, q); returns the largest face speed."""
     fill_ghosts(h, q, left, right, off_l, off_r)
-    reconstruct(h, q, theta, hl, hr, ql, qr, speed)  # speed: scratch until fluxes
-    fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed)
-    return max_speed(speed, h.shape[0] - 2 * NG)
+    # only the cells next to a held thickness (ghosts included) have edges and faces other
+    # than zero: reconstruct those cells and flux those faces (views of the cells
+    # c0 − 1 … c1, whose inner cells are c0 … c1 − 1)
+    n_tot = h.shape[0]
+    first, last = held_span(h)
+    c0, c1 = max(first - 1, 1), min(last + 2, n_tot - 1)
+    if c1 > c0:
+        a, b = c0 - 1, c1 + 1
+        reconstruct(h[a:b], q[a:b], theta, hl[a:b], hr[a:b], ql[a:b], qr[a:b], speed[a:b])
+    fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed,
+           max(first - 1, NG - 1), min(last + 1, n_tot - NG))
+    return max_speed(speed, n_tot - 2 * NG)
 
 
 @njit(cache=True, error_model="numpy")

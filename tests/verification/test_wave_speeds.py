@@ -38,7 +38,7 @@ def _kernel_edge(U):
     H, fx = np.zeros((8, N_TOT)), np.zeros((N_FX, N_TOT))
     present = sum(1 << p for p in range(4) if U[2 * p] > 0.0)
     fluxes_stack(UL, UR, np.full(N_TOT + 1, GC), 1e-4, OUTFLOW, OUTFLOW, H, np.zeros(N_TOT),
-                 np.zeros(N_TOT), present, fx, 0)
+                 np.zeros(N_TOT), present, fx, 0, FACE, FACE + 1)
     return H[:, FACE].copy(), fx[AP, FACE], fx[AM, FACE]
 
 
