@@ -59,3 +59,53 @@ def test_held_ghost_cells_bring_in_the_end_cells():
     U[2, NG + N + 1] = 0.5
     j0, j1 = _occupied_range(U, U0, NG, N)
     assert j1 == j0
+
+
+def test_held_span():
+    from graflow.numerics.stepper import held_span
+
+    h = np.zeros(12)
+    assert held_span(h) == (12, -1)
+    h[3], h[8] = 0.2, np.nan
+    assert held_span(h) == (3, 8)
+    h[:] = 0.0
+    h[0] = 1.0
+    assert held_span(h) == (0, 0)
+
+
+def test_fluxes_over_the_held_faces_equal_the_full_sweep():
+    # single-layer and stacked kernels: the faces next to held cells, with zeros elsewhere,
+    # give exactly the arrays of the sweep over every face (walls at both ends, a block of
+    # fluid in the middle and one at the right wall)
+    from graflow.numerics.boundary import WALL
+    from graflow.numerics.multilayer import N_FX, fluxes_stack, reconstruct_stack
+    from graflow.numerics.single_layer import fluxes, reconstruct
+    from graflow.numerics.stepper import held_span
+
+    rng = np.random.default_rng(7)
+    h = np.zeros(N_TOT)
+    h[8:13] = rng.uniform(0.1, 0.3, 5)
+    h[NG + N - 2:] = 0.05
+    q = h * rng.uniform(-1, 1, N_TOT)
+    gc = np.full(N_TOT + 1, 9.0)
+    first, last = held_span(h)
+    fa, fb = max(first - 1, NG - 1), min(last + 1, NG + N)
+    full, part = [np.full((7, N_TOT), -3.0) for _ in range(2)]
+    for out, (a, b) in ((full, (NG - 1, NG + N)), (part, (fa, fb))):
+        reconstruct(h, q, 1.3, out[0], out[1], out[2], out[3], out[6])
+        fluxes(out[0], out[1], out[2], out[3], gc, 1e-3, False, WALL, WALL, out[4], out[5],
+               out[6], a, b)
+    faces = slice(NG - 1, NG + N)
+    for k in (4, 5, 6):
+        assert np.array_equal(full[k, faces], part[k, faces])
+    U = np.zeros((ROWS, N_TOT))
+    U[4], U[5], U[6], U[7] = 0.6 * h, 0.6 * q, 0.4 * h, 0.4 * q
+    results = []
+    for a, b in ((NG - 1, NG + N), (fa, fb)):
+        UL, UR, H = (np.full((ROWS, N_TOT), -3.0) for _ in range(3))
+        R, speed, fx = np.zeros(N_TOT), np.zeros(N_TOT), np.zeros((N_FX, N_TOT))
+        present = reconstruct_stack(U, 1.3, UL, UR, np.zeros(N_TOT), 0, 1, N_TOT - 1)
+        fluxes_stack(UL, UR, gc, 1e-3, WALL, WALL, H, R, speed, present, fx, 0, a, b)
+        results.append((H[:, faces].copy(), R[faces].copy(), speed[faces].copy()))
+    for x, y in zip(*results):
+        assert np.array_equal(x, y)
