@@ -37,8 +37,8 @@ KF_FLUID, KF_MIX = 0, 1
 B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2, 12)
 KF_PB, KF_TANPSI = 12, 13  # p_b and tanψ of the stage's input state (_pressures)
 N_KF = 14
-from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, held_span,  # noqa: E402
-                                      occupied_range)
+from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, cells_around,  # noqa: E402
+                                      held_span)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -73,17 +73,25 @@ def pressure_and_dilatancy(hm, phi_s, us, gc, p):
 
 
 @njit(cache=True, error_model="numpy")
+def _held_span_stack(U):
+    """(first, last) index (ghosts included) where any pair of U holds a thickness
+    (:func:`graflow.numerics.stepper.held_span` of each pair, joined)."""
+    first, last = U.shape[1], -1
+    for p in range(NPAIR):
+        a, b = held_span(U[2 * p])
+        first = min(first, a)
+        last = max(last, b)
+    return first, last
+
+
+@njit(cache=True, error_model="numpy")
 def _occupied_range(U, U0, ng, n):
     """The interior cells [j0, j1) within one cell of a cell (ghosts included) where U or U0
-    holds a thickness (:func:`graflow.numerics.stepper.occupied_range` of each pair, joined);
-    (ng, ng) where there is none."""
-    j0, j1 = ng + n, ng
-    for p in range(NPAIR):
-        a, b = occupied_range(U[2 * p], U0[2 * p], ng, n)
-        if b > a:
-            j0 = min(j0, a)
-            j1 = max(j1, b)
-    return (j0, j1) if j1 > j0 else (ng, ng)
+    holds a thickness (as :func:`graflow.numerics.stepper.occupied_range`); (ng, ng) where
+    there is none."""
+    a, b = _held_span_stack(U)
+    a0, b0 = _held_span_stack(U0)
+    return cells_around(min(a, a0), max(b, b0), ng, n)
 
 
 @njit(cache=True, error_model="numpy")
@@ -303,11 +311,7 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r
     n_tot = U.shape[1]
     # the cells (ghosts included) from the first to the last that hold a thickness: only
     # their edges and the faces next to them can be other than zero
-    first, last = n_tot, -1
-    for p_ in range(NPAIR):
-        a_, b_ = held_span(U[2 * p_])
-        first = min(first, a_)
-        last = max(last, b_)
+    first, last = _held_span_stack(U)
     zeroed = int(sc[ZEROED, 0])  # pairs whose edge, flux and velocity rows are all zero
     present = reconstruct_stack(U, theta, UL, UR, speed, zeroed, max(first - 1, 1),
                                 min(last + 2, n_tot - 1))  # speed: scratch

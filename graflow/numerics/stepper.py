@@ -95,26 +95,24 @@ def held_span(h):
 
 
 @njit(cache=True, error_model="numpy")
+def cells_around(first, last, ng, n):
+    """The interior cells [j0, j1) within one cell of the cells first … last (indices with
+    ghosts); (ng, ng) where last < first (nothing held)."""
+    if last < first:
+        return ng, ng
+    j0 = min(max(first - 1, ng), ng + n)
+    return j0, max(min(last + 2, ng + n), j0)
+
+
+@njit(cache=True, error_model="numpy")
 def occupied_range(h, h0, ng, n):
     """The interior cells [j0, j1) within one cell of a cell (ghosts included) where h or h0
     is not 0 (NaN counts as held, so that a failure is not lost); (ng, ng) where there is
     none. A cell two or more cells from every held one has empty neighbours, zero edge
     values (the minmod slope of an empty cell is 0) and so no flux."""
-    n_tot = h.shape[0]
-    first = n_tot
-    for j in range(n_tot):
-        if h[j] != 0.0 or h0[j] != 0.0:
-            first = j
-            break
-    if first == n_tot:
-        return ng, ng
-    last = first
-    for k in range(n_tot - 1, first, -1):
-        if h[k] != 0.0 or h0[k] != 0.0:
-            last = k
-            break
-    j0 = min(max(first - 1, ng), ng + n)
-    return j0, max(min(last + 2, ng + n), j0)
+    a, b = held_span(h)
+    a0, b0 = held_span(h0)
+    return cells_around(min(a, a0), max(b, b0), ng, n)
 
 
 @njit(cache=True, error_model="numpy")
