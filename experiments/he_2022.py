@@ -8,8 +8,19 @@ water ρ^f* = 1000 kg m-3, η^f = 1e-3 Pa s; pure-grain friction μ(I) with μ1 
 μ2 = tan 36.5° (the paper, after Meng et al. 2022); mixture μ(Iv) 0.32, 0.7, 0.005 and the
 dilatancy constants of Table 2.
 
-Chosen here: the flume length (1.2 m, longer than any run-out), Manning n = 0.01 s m^-1/3,
-and the end time 1.0 s (t/√(H0/g) ≈ 7.8, past the paper's last snapshot).
+Friction of the coarse beads: He et al. measured one friction angle per bead size, 24.8–26.0°
+(fine) and 29.8–31.0° (coarse) (Section 4.2). The paper takes μ1 = tan 24.57° because it
+"closely match[es] the friction coefficient for fine dry particles" and does not give a
+separate coarse value. Its rule (μ1 from the measured angle of the beads, μ2 = tan 36.5° from
+Meng et al. 2022) gives the coarse beads μ1 = tan 30.4°, the middle of their measured range:
+the coarse runs (he-2022-immersed-coarse and the fine case's coarse reference) use it, still
+below μ2. μ(I) of Eq. 81–83 does not depend on d (I/I0 = βh/(𝓛 Fr) after the typo fix of
+model-notes item 1), so the bead size cannot carry the difference. Sensitivity: μ1 = tan
+24.57° (the fine beads', as the case had before) — docs/cases.md.
+
+Chosen here: the flume length (1.2 m, longer than any run-out), Manning n = 0.01 s m^-1/3
+(water, the lower end of Chertock et al.'s range, Section 2.8), and the end time 1.0 s
+(t/√(H0/g) ≈ 7.8, past the paper's last snapshot).
 """
 
 from __future__ import annotations
@@ -24,6 +35,7 @@ from experiments.base import ALIASES, ExperimentCase, Measurement, Signature, re
 from experiments.common import GRAINY, fmt, front, front_regimes
 
 L0, H0, H_WET = 0.13, 0.16, 0.08
+FINE, COARSE = 0.84e-3, 6.02e-3  # bead diameters [m] (Section 4.2)
 T_SCALE = math.sqrt(H0 / 9.81)  # the paper's time scale √(H0/g) [s]
 
 
@@ -39,9 +51,14 @@ class _He(ExperimentCase):
     end_time: float = Field(1.0, gt=0, description="simulated time [s]")
     grain_density: float = Field(3600.0, description="ρ^s* [kg m-3] (Section 4.2)")
     volume_fraction: float = Field(0.6, description="φ (Section 4.2)")
-    mu1: float = Field(math.tan(math.radians(24.57)), description="μ1 = tan 24.57° (Sec. 4.2)")
+    mu1: float = Field(math.tan(math.radians(24.57)), description="μ1 of the fine beads = "
+                       "tan 24.57° (Sec. 4.2, after Meng et al. 2022; measured 24.8–26.0°)")
+    mu1_coarse: float = Field(math.tan(math.radians(30.4)), description="μ1 of the coarse "
+                              "beads = tan 30.4°, the middle of the measured 29.8–31.0° "
+                              "(Sec. 4.2; the paper's rule: μ1 from the measured angle)")
     mu2: float = Field(math.tan(math.radians(36.5)), description="μ2 = tan 36.5° (Sec. 4.2)")
-    manning_n: float = Field(0.01, description="Manning n [s m-1/3] (chosen)")
+    manning_n: float = Field(0.01, description="Manning n [s m-1/3] (water: the lower end of "
+                             "Section 2.8's range 0.01–0.1)")
 
     def sensitivities(self):
         return {"Manning n = 0.03": {"manning_n": 0.03}}
@@ -58,7 +75,8 @@ class _He(ExperimentCase):
                        "right": "wall"},
             "grains": {"diameter": diameter, "density": self.grain_density,
                        "volume_fraction": self.volume_fraction,
-                       "rheology": {"kind": "mu_i", "mu1": self.mu1, "mu2": self.mu2}},
+                       "rheology": {"kind": "mu_i", "mu2": self.mu2,
+                                    "mu1": self.mu1_coarse if diameter == COARSE else self.mu1}},
             "numerics": {"end_time": self.end_time, "courant": 0.4,
                          "output_times": sorted(set(self.profile_times)
                                                 | set(np.round(np.linspace(0, self.end_time, 21), 4)))},
@@ -82,7 +100,7 @@ class HeDry(_He):
         Measurement("dry_profiles.csv", "dry", "profile", "surface profiles (Fig. 5)"),)
 
     def runs(self):
-        return {"dry": self._scene(0.84e-3, immersed=False)}
+        return {"dry": self._scene(FINE, immersed=False)}
 
     def signatures(self, results):
         ds = results["dry"]
@@ -103,13 +121,13 @@ class _HeImmersed(_He):
 class HeImmersedFine(_HeImmersed):
     name: ClassVar[str] = "he-2022-immersed-fine"
     title: ClassVar[str] = "He et al. (2022) partially immersed column, fine beads (0.84 mm)"
-    diameter: ClassVar[float] = 0.84e-3
+    diameter: ClassVar[float] = FINE
     measurements: ClassVar[tuple[Measurement, ...]] = (
         Measurement("immersed_fine_profiles.csv", "immersed", "profile", "Fig. 6, right"),)
 
     def runs(self):
         return {"immersed": self._scene(self.diameter, True),
-                "coarse_reference": self._scene(6.02e-3, True)}
+                "coarse_reference": self._scene(COARSE, True)}
 
     def signatures(self, results):
         fine, coarse = results["immersed"], results["coarse_reference"]
@@ -137,9 +155,13 @@ class HeImmersedFine(_HeImmersed):
 class HeImmersedCoarse(_HeImmersed):
     name: ClassVar[str] = "he-2022-immersed-coarse"
     title: ClassVar[str] = "He et al. (2022) partially immersed column, coarse beads (6.02 mm)"
-    diameter: ClassVar[float] = 6.02e-3
+    diameter: ClassVar[float] = COARSE
     measurements: ClassVar[tuple[Measurement, ...]] = (
         Measurement("immersed_coarse_profiles.csv", "immersed", "profile", "Fig. 6, left"),)
+
+    def sensitivities(self):
+        return {"Manning n = 0.03": {"manning_n": 0.03},
+                "μ1 = tan 24.57° (the fine beads')": {"mu1_coarse": math.tan(math.radians(24.57))}}
 
     def signatures(self, results):
         ds = results["immersed"]

@@ -6,18 +6,31 @@ model).
 
 Values and their sources (Section 4.4): R = 4.75 m, ρ^s* = 2420 kg m-3, ρ^f* = 1420 kg m-3,
 d = 6 mm, φ^s = 0.6, η^f = 0.01 Pa s; μ(I), μ(Iv) and dilatancy constants of Table 2.
+Manning n = 0.027 s m^-1/3 (chosen): Section 2.8 (after Eq. 87) takes "a larger value … for
+the fluid with higher viscosity" in Chertock et al.'s (2015) range 0.01–0.1 without giving
+the values; graflow scales water's 0.01 as √ν (a laminar film's bed shear at a fixed depth and
+speed): ν = 0.01/1420 = 7.0e-6 m² s-1, n = 0.01 √7.0 = 0.027 (docs/cases.md).
 
 The drum as a bed (model-notes): x is the arc length along the wall from its lowest point,
 ζ(x) = −x/R (the wall rises on both sides), κ = 1/R, and the wall moves along itself at ω R
 towards +x, so basal friction acts on the velocity relative to it. The material is carried up
 the x > 0 side and avalanches back: its front (relative to the wall) is its −x end.
 Chosen here: the initial layer (0.4 m over 5 m, 2 m³ per metre of drum), the bed section
-(±75° from the bottom, walls beyond), Manning n = 0.01, the end time 400 s (steady state
+(±75° from the bottom, walls beyond), the end time 400 s (steady state
 checked by the change of the profile over the last 10 s; at 300 s, the former end time, the
 fast drum at 400 cells had only just settled: 5.2 mm over the last 10 s, against 1.3 mm at
 400 s).
 
-Known result (docs/two-phase.md, Section 9): both drums reach a steady state (the fast one
+The end wall (docs/cases.md, measured on ef6882e at 3.1 cm cells): the slow drum's rear stops
+at 50.8°, 2 m short of the +75° wall. The fast drum's rear is a film (grains on a mixture film
+thinner than a grain) carried up the rising wall to the end wall of every section tried: ±60°,
+±75° and ±88° all have 48 / 32 / 12 mm in the last cell at every output after 200 s. The wall
+sets the fast drum's wet length (7.03 / 8.27 / 9.36 m) and the share of the film in the
+regime thirds; the body does not move with it (front −24.9° / −24.9° / −25.1°, peak 0.529 /
+0.520 / 0.519 m at 10.5–10.7°, grain layer 0.632 / 0.647 / 0.654 m²). A full circumference
+cannot be posed: the bed schema and the depth-averaged theory need |ζ| < 90° (g cos ζ > 0).
+
+Known result (docs/two-phase.md, Section 9, before the Manning n of 0.027): both drums reach a steady state (the fast one
 to 0.1–2.7 mm per 10 s at N = 200, 0.4 mm at N = 400), whose partition into grain layer, free
 water and mixture does not depend on Δt (grain layer 1.262–1.263 m² at Cr 0.05–0.4, N = 200;
 workflows/drum_steady_state.py) and converges with N (1.263 / 1.317 / 1.337 m² at
@@ -64,10 +77,15 @@ class LeonardiDrum(ExperimentCase):
                             "by about 310 s (workflows/long_run_drum.py, N = 150), so the "
                             "last 10 s checked for steadiness lie well inside the steady state")
     span_deg: float = Field(75.0, gt=10, lt=89, description="wall section ±span [degree] (chosen)")
+    manning_n: float = Field(0.027, description="Manning n [s m-1/3] (chosen: Section 2.8's "
+                             "larger n for a more viscous fluid, 0.01 √(ν/ν_water); docs/cases.md)")
 
     def sensitivities(self):
-        # the paper: the steady state does not depend on the initial layer (Meng et al. 2018)
-        return {"wall section ±60°": {"span_deg": 60.0}}
+        # the paper: the steady state does not depend on the initial layer (Meng et al. 2018).
+        # The fast drum's thin rear film reaches the end wall of every section (±60°, ±75°,
+        # ±88°; docs/cases.md): ±88° (the schema allows |ζ| < 90°) shows what the wall sets
+        return {"wall section ±88°": {"span_deg": 88.0},
+                "Manning n = 0.01 (water's)": {"manning_n": 0.01}}
 
     def runs(self):
         from graflow.schemas import parse_scene
@@ -82,7 +100,7 @@ class LeonardiDrum(ExperimentCase):
                 "bed": {"kind": "table", "x": [-half, half],
                         "inclination": [self.span_deg, -self.span_deg],
                         "velocity": omega * RADIUS},
-                "fluid": {"density": 1420.0, "viscosity": 0.01, "manning_n": 0.01},
+                "fluid": {"density": 1420.0, "viscosity": 0.01, "manning_n": self.manning_n},
                 "grains": {"diameter": 6e-3, "density": 2420.0, "volume_fraction": 0.6,
                            "rheology": {"kind": "mu_i", "mu1": 0.595, "mu2": 0.895}},
                 "initial": {"mixture_layer": {

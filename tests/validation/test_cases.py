@@ -66,3 +66,50 @@ def test_case_runs_conserves_and_shows_its_signatures(name):
     for sig in case.signatures(results):
         assert sig.name in EXPECTED, sig.name
         assert sig.passed is EXPECTED[sig.name], (sig.name, sig.detail)
+
+
+# --- case parameters against the model paper (issue 11, part 6; docs/cases.md) -------------
+
+def _scenes(name, **over):
+    return REGISTRY[name](cells=REGISTRY[name].model_fields["cells"].default, **over).runs()
+
+
+def test_manning_n_grows_with_the_fluid_viscosity():
+    """Section 2.8 (after Eq. 87): n in Chertock et al.'s 0.01–0.1, larger for a more viscous
+    fluid. graflow: water 0.01, otherwise 0.01 √(ν/ν_water) (docs/cases.md)."""
+    fluids = {}
+    for name in REGISTRY:
+        for scene in _scenes(name).values():
+            if scene.fluid is not None:
+                f = scene.fluid
+                fluids[(name, f.viscosity / f.density)] = f.manning_n
+    for (name, nu), n in fluids.items():
+        assert 0.01 <= n <= 0.1, (name, n)
+        assert n == pytest.approx(round(0.01 * np.sqrt(nu / 1e-6), 3), abs=1e-12), (name, nu, n)
+    by_nu = sorted(fluids.items(), key=lambda kv: kv[0][1])
+    assert all(a[1] <= b[1] for a, b in zip(by_nu, by_nu[1:])), by_nu
+
+
+def test_ceccato_grain_density_is_table_2s():
+    """Table 2: ρ^s* = 2650 kg m-3 (the text of Section 4.1 says 2626: a sensitivity run)."""
+    case = REGISTRY["ceccato-2020"](cells=175)
+    assert case.runs()["saturated"].grains.density == 2650.0
+    assert {"grain_density": 2626.0} in case.sensitivities().values()
+
+
+def test_he_friction_angles_per_bead_size():
+    """Section 4.2: μ1 = tan 24.57° for the fine beads (measured 24.8–26.0°, the paper's value
+    after Meng et al. 2022), μ1 within the measured 29.8–31.0° for the coarse beads, μ2 =
+    tan 36.5° for both."""
+    deg = lambda mu: np.degrees(np.arctan(mu))
+    fine = _scenes("he-2022-immersed-fine")
+    coarse = _scenes("he-2022-immersed-coarse")["immersed"]
+    dry = _scenes("he-2022-dry")["dry"]
+    for scene in (fine["immersed"], dry):
+        assert scene.grains.diameter == 0.84e-3
+        assert deg(scene.grains.rheology.mu1) == pytest.approx(24.57)
+    for scene in (coarse, fine["coarse_reference"]):
+        assert scene.grains.diameter == 6.02e-3
+        assert 29.8 <= deg(scene.grains.rheology.mu1) <= 31.0
+    for scene in (coarse, dry, *fine.values()):
+        assert deg(scene.grains.rheology.mu2) == pytest.approx(36.5)
