@@ -52,6 +52,7 @@ def parameters(scene) -> np.ndarray:
                                                  mix.k4)
     p[MP.PHI_MAX], p[MP.DILATANCY] = mix.max_volume_fraction, float(mix.dilatancy)
     p[MP.PHI_SETTLE] = mix.settling_volume_fraction
+    p[MP.PHI_LO] = mix.min_equilibrium_volume_fraction
     p[MP.SLIP_LIMIT] = float(mix.slip_limit)
     p[MP.INV_RHO_S] = 1.0 / p[MP.RHO_S]
     p[MP.GAMMA] = p[MP.RHO_F] / p[MP.RHO_S]
@@ -187,6 +188,6 @@ def _diagnostic_fields(states: np.ndarray, grid: Grid1D, p: np.ndarray) -> dict:
     full = np.zeros((ms.ROWS, n + 2 * grid.ng))
     for k in range(nt):
         full[:, grid.interior] = states[k]
-        ms.diagnostics(full, grid.gc_c, grid.u_wall, p, grid.ng, p_b[k], p_e[k], regime[k])
+        ms.diagnostics(full, grid.gc_c, grid.kappa_c, grid.u_wall, p, grid.ng, p_b[k], p_e[k], regime[k])
     return {"basal_particle_pressure": p_b, "basal_excess_pore_pressure": p_e,
             "flow_regime": regime}

@@ -9,7 +9,9 @@ PHI_C, K2, K3, K4, PHI_MAX, DILATANCY, PHI_SETTLE, SLIP_LIMIT = 16, 17, 18, 19, 
 # and the drag prefactor 150 η/d² of C^d = 150 η (φ^s)²/(φ^f d²) (Eq. 7; the 150 is
 # physics.mixture.KOZENY_CARMAN)
 INV_RHO_S, GAMMA, DRAG_K = 24, 25, 26
-N_PARAMS = 27
+# floor φ_lo of the equilibrium packing φ^eq (graflow.physics.dilatancy)
+PHI_LO = 27
+N_PARAMS = 28
 
 # friction-law codes shared with graflow.numerics.stepper (COULOMB = 2, MU_I = 3)
 MU_IV = 4

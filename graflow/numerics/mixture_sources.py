@@ -21,6 +21,9 @@ from numba import njit
 
 from graflow.numerics import mixture_params as P
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
+from graflow.physics.dilatancy import (contact_pressure, coupled_mu_iv_speed,
+                                       equilibrium_volume_fraction, relaxation_slope,
+                                       relaxed_volume_fraction, shear_thickness)
 from graflow.physics.mixture import (implicit_drag_share_of_phases,
                                      mu_iv_velocity)
 
@@ -133,6 +136,139 @@ def mass_transfer(e, s_rate, dt, phi_g, phi_max):
     return moved
 
 
+@njit(cache=True, error_model="numpy")
+def move_to_fraction(e, phi1, phi_g):
+    """Bring the mixture of cell state ``e`` to φ^s = ``phi1`` by the transfers of Eqs. 75, 78,
+    in the paper's order: towards a looser mixture (dilation, S > 0) fluid of an upper fluid
+    layer returns into it first (M^f < 0), then grains leave it upwards into the grain layer
+    (M^s > 0); towards a denser one (compaction, S < 0) grains of an upper grain layer return
+    first (M^s < 0), then fluid is expelled upwards (M^f > 0). Each amount is limited by what
+    its source holds; momentum moves at the velocity of the layer the mass leaves; both phases
+    are conserved exactly. Needs 0 < ``phi1`` < 1 and a mixture holding both phases."""
+    hs, hw = e[4], e[6]
+    phi0 = hs / (hs + hw)
+    if phi1 < phi0:
+        if e[2] > 0.0:
+            need = hs * (1.0 - phi1) / phi1 - hw
+            if need > 0.0:
+                uf = _vel(e[2], e[3])
+                df = min(need, e[2])
+                e[2] = e[2] - df if df < e[2] else 0.0
+                e[3] = e[2] * uf
+                hw += df
+                e[6] = hw
+                e[7] += df * uf
+        hs_t = phi1 * hw / (1.0 - phi1)
+        if hs_t < hs:
+            us = _vel(hs, e[5])
+            ds = hs - hs_t
+            e[4] = hs_t
+            e[5] = hs_t * us
+            e[0] += ds / phi_g
+            e[1] += ds / phi_g * us
+    elif phi1 > phi0:
+        if e[0] > 0.0:
+            need = phi1 * hw / (1.0 - phi1) - hs
+            if need > 0.0:
+                ug = _vel(e[0], e[1])
+                held = phi_g * e[0]
+                ds = min(need, held)
+                e[0] = e[0] - ds / phi_g if ds < held else 0.0
+                e[1] = e[0] * ug
+                hs += ds
+                e[4] = hs
+                e[5] += ds * ug
+        hw_t = hs * (1.0 - phi1) / phi1
+        if hw_t < hw:
+            uw = _vel(hw, e[7])
+            df = hw - hw_t
+            e[6] = hw_t
+            e[7] = hw_t * uw
+            e[2] += df
+            e[3] += df * uw
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _extra_load(e, gc, kappa, p):
+    """p_extra [Pa]: the normal stress on the mixture's bed contacts beyond its own buoyant
+    weight, as the basal friction counts it (Eq. 49/64, model-notes 7): the curvature load
+    of the mixture and the weight of an upper grain layer."""
+    hg, hs, hw = e[0], e[4], e[6]
+    ug, us, uw = _vel(hg, e[1]), _vel(hs, e[5]), _vel(hw, e[7])
+    return p[P.RHO_S] * (kappa * hs * (us * us - p[P.GAMMA] * uw * uw)
+                         + p[P.PHI_G] * hg * (gc + kappa * ug * ug))
+
+
+@njit(cache=True, error_model="numpy")
+def bed_pressure(e, gc, kappa, u_wall, p):
+    """(p_c, tanψ, p_e, p_extra) of the cell state ``e`` (graflow.physics.dilatancy.
+    contact_pressure on the shear thickness, with the extra load of :func:`_extra_load`);
+    the mixture must be thicker than 0."""
+    hg, hs, hw = e[0], e[4], e[6]
+    hm = hs + hw
+    us = _vel(hs, e[5]) - u_wall
+    p_extra = _extra_load(e, gc, kappa, p)
+    pc, tp, pe = contact_pressure(hm, shear_thickness(hm, hg, p[P.DIAM]), hs / hm, us,
+                                  p_extra, p[P.RHO_S], p[P.RHO_F], gc, p[P.ETA], p[P.DIAM],
+                                  p[P.PHI_C], p[P.PHI_LO], p[P.K2], p[P.K3], p[P.K4],
+                                  p[P.DILATANCY] > 0.5)
+    return pc, tp, pe, p_extra
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def dilatancy_active(e, p):
+    """Whether the cell's mixture dilates or compacts (Eqs. 72–80): dilatancy on, a mixture
+    thicker than h_min and than one grain diameter d (a sub-grain film has no skeleton to
+    dilate: graflow's closure, docs/two-phase.md Section 4), holding both phases."""
+    hs, hw = e[4], e[6]
+    return (p[P.DILATANCY] > 0.5 and hs > 0.0 and hw > 0.0
+            and hs + hw > max(p[P.H_MIN], p[P.DIAM]))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def buoyant_weight(e, gc, p):
+    """P0 = (ρ^s* − ρ^f*) h^m φ^s g cosζ [Pa] (Eq. 79, ≥ 0): the particle pressure without
+    excess pore pressure, which the basal friction of a cell without dilatancy uses (the
+    friction of a dilating cell takes its contact pressure at the new speed instead)."""
+    return max((p[P.RHO_S] - p[P.RHO_F]) * e[4] * gc, 0.0) if e[4] > 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def cap_packing(e, p):
+    """A mixture (thicker than h_min) denser than φ_max gives its excess grains to the grain
+    layer (or takes fluid of an upper fluid layer first, :func:`move_to_fraction`): φ^s ≤
+    φ_max however the fluxes of its two phases left it (closest packing)."""
+    hs, hw = e[4], e[6]
+    if hw > 0.0 and hs + hw > p[P.H_MIN] and hs > p[P.PHI_MAX] * (hs + hw):
+        move_to_fraction(e, p[P.PHI_MAX], p[P.PHI_G])
+
+
+@njit(cache=True, error_model="numpy")
+def dilatancy_relaxation(e, dt, gc, kappa, u_wall, p):
+    """The dilatancy transfer of one cell over dt as a stiff source (Eqs. 72–78), after the
+    friction step so that the shear rate is that of the new velocity:
+    dφ^s/dt = −γ̇ φ^s tanψ with tanψ ≈ K (φ^s − φ*) integrated exactly
+    (graflow.physics.dilatancy.relaxed_volume_fraction; φ* the equilibrium packing of the
+    current load, K the secant slope through the current tanψ, γ̇ = 3|ū^s − u_b|/h_γ), the
+    amounts moved by :func:`move_to_fraction` (φ^s ≤ φ_max). Only where
+    :func:`dilatancy_active`."""
+    if not dilatancy_active(e, p):
+        return
+    hg, hs, hw = e[0], e[4], e[6]
+    hm = hs + hw
+    phi0 = hs / hm
+    us = _vel(hs, e[5]) - u_wall
+    h_sh = shear_thickness(hm, hg, p[P.DIAM])
+    _, tp, _, p_extra = bed_pressure(e, gc, kappa, u_wall, p)
+    phi_star = equilibrium_volume_fraction(hm, h_sh, phi0, us, p_extra, p[P.RHO_S],
+                                           p[P.RHO_F], gc, p[P.ETA], p[P.PHI_C], p[P.PHI_LO],
+                                           p[P.K2])
+    rate = 3.0 * abs(us) / h_sh * relaxation_slope(tp, phi0, phi_star, p[P.K3])
+    phi1 = min(relaxed_volume_fraction(phi0, phi_star, rate, dt), p[P.PHI_MAX])
+    if phi1 != phi0:
+        move_to_fraction(e, phi1, p[P.PHI_G])
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _hyperbolic_slip(w, gc, rho_upper, rho_lower, h_total):
     """Bound the slip between an upper layer and the mixture by the internal wave speed
@@ -239,12 +375,33 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
             u_star = (mass * us + c * uw) / m_tot
             load_m = load / m_tot
         if load > 0.0:
-            if int(p[P.MIX_LAW]) == COULOMB:
+            h_sh = shear_thickness(hm, hg, p[P.DIAM])
+            coulomb = int(p[P.MIX_LAW]) == COULOMB
+            if dilatancy_active(e, p):
+                # the pore-pressure feedback: the contact pressure taken at the new speed
+                # (physics.dilatancy.coupled_mu_iv_speed; Coulomb: μ = tanδ, no rate terms)
+                rho_s = p[P.RHO_S]
+                phi = hs / hm
+                phi_f = 1.0 - phi
+                e1 = (p[P.K4] * 150.0 * p[P.ETA] * phi * phi
+                      / (phi_f * phi_f * phi_f * p[P.DIAM] * p[P.DIAM]) * hm)
+                q = 3.0 * p[P.ETA] / h_sh
+                u_rel = u_star - u_wall
+                mu1 = p[P.MIX_P0]
+                v = coupled_mu_iv_speed(abs(u_rel), dt * inv_rho_s / m_tot,
+                                        buoyant_weight(e, gc, p) + rho_s * load - p_b, e1,
+                                        p[P.K3] * (phi - p[P.PHI_C]), p[P.K3], p[P.K2] * q,
+                                        q, phi, p[P.PHI_C], p[P.PHI_LO], mu1,
+                                        mu1 if coulomb else p[P.MIX_P1],
+                                        p[P.MIX_P2], 0.0 if coulomb else 1.0)
+                us = math.copysign(v, u_rel) + u_wall
+            elif coulomb:
                 us = coulomb_velocity(u_star - u_wall, dt, load_m, p[P.MIX_P0]) + u_wall
             else:
-                # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h^m (Eq. 85) and p the whole normal stress
-                # the grain contacts carry (ρ^s · load), so that μ p stays finite as p → 0
-                c_v = 3.0 * p[P.ETA] / (max(hm, h_min) * p[P.RHO_S] * load)
+                # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h_γ (Eq. 85 on the shear thickness, as
+                # the dilatancy) and p the whole normal stress the grain contacts carry
+                # (ρ^s · load, the p_c of the dilatancy), so that μ p stays finite as p → 0
+                c_v = 3.0 * p[P.ETA] / (h_sh * p[P.RHO_S] * load)
                 return ug, uf, u_star, uw, share, locked, True, u_star - u_wall, load_m, c_v
         else:
             us = u_star

@@ -21,11 +21,13 @@ from graflow.numerics.boundary import NG
 from graflow.numerics.multilayer import (N_FX, NPAIR, ZEROED, fill_ghosts_stack, fluxes_stack,
                                         reconstruct_stack)
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
-from graflow.numerics.mixture_sources import (friction_after_basal, friction_before_basal,
+from graflow.numerics.mixture_sources import (bed_pressure, buoyant_weight, cap_packing,
+                                              dilatancy_relaxation,
+                                              friction_after_basal, friction_before_basal,
                                               mass_transfer, mix_pure_layers,
                                               settle_dilute_mixture)
 from graflow.physics.friction import manning_coefficient
-from graflow.physics.mixture import basal_particle_pressure, mu_iv_velocities
+from graflow.physics.mixture import mu_iv_velocities
 
 OK, NEGATIVE_THICKNESS, NAN_THICKNESS, NAN_MOMENTUM = 0, 1, 2, 3
 ROWS = 8
@@ -35,8 +37,7 @@ ROWS = 8
 # the velocities, drag share and locking that friction_after_basal needs
 KF_FLUID, KF_MIX = 0, 1
 B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2, 12)
-KF_PB, KF_TANPSI = 12, 13  # p_b and tanψ of the stage's input state (_pressures)
-N_KF = 14
+N_KF = 12
 from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, cells_around,  # noqa: E402
                                       held_span)
 
@@ -65,14 +66,6 @@ def _finite_and_non_negative(V, j):
 
 
 @njit(cache=True, error_model="numpy")
-def pressure_and_dilatancy(hm, phi_s, us, gc, p):
-    """(p_b, tanψ, p_e) of Eqs. 73, 79–80 for one cell (graflow.physics.mixture)."""
-    return basal_particle_pressure(hm, phi_s, us, p[P.RHO_S], p[P.RHO_F], gc, p[P.ETA],
-                                   p[P.DIAM], p[P.PHI_C], p[P.K2], p[P.K3], p[P.K4],
-                                   p[P.DILATANCY] > 0.5)
-
-
-@njit(cache=True, error_model="numpy")
 def _held_span_stack(U):
     """(first, last) index (ghosts included) where any pair of U holds a thickness
     (:func:`graflow.numerics.stepper.held_span` of each pair, joined)."""
@@ -92,27 +85,6 @@ def _occupied_range(U, U0, ng, n):
     a, b = _held_span_stack(U)
     a0, b0 = _held_span_stack(U0)
     return cells_around(min(a, a0), max(b, b0), ng, n)
-
-
-@njit(cache=True, error_model="numpy")
-def _pressures(hs_row, qs_row, hw_row, gc_c, u_wall, h_min, rho_s, rho_f, eta, d, phi_c, k2,
-               k3, k4, dilatancy, m, p_b, tan_psi):
-    """(p_b, tanψ) of Eqs. 73, 79–80 of the first m entries of the rows (the interior cells,
-    passed as views from the first one) where the mixture is thicker than h_min (0
-    elsewhere), from the stage's input state, the shear relative to the bed (as
-    :func:`update_stack`): a pass of its own, so that it vectorises (inside the update loop
-    its square root and divisions were a chain one cell long; the same loop from index 2
-    instead of 0 did not vectorise either: 9.9 against 1.9 ns per cell)."""
-    for j in range(m):
-        hs = hs_row[j]
-        hm = hs + hw_row[j]
-        wet = hm > h_min
-        hm_safe = hm if wet else 1.0
-        us = (qs_row[j] / hs if hs > 0.0 else 0.0) - u_wall[j]
-        pb, tp, _ = basal_particle_pressure(hm_safe, hs / hm_safe, us, rho_s, rho_f, gc_c[j],
-                                            eta, d, phi_c, k2, k3, k4, dilatancy)
-        p_b[j] = pb if wet else 0.0
-        tan_psi[j] = tp if wet else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -145,9 +117,6 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
     kf[KF_FLUID, j1:ng + n] = 0.0
     kf[KF_MIX, ng:j0] = 0.0
     kf[KF_MIX, j1:ng + n] = 0.0
-    _pressures(U[4, j0:], U[5, j0:], U[6, j0:], gc_c[j0:], geo[3, j0:], h_min, p[P.RHO_S],
-               p[P.RHO_F], p[P.ETA], p[P.DIAM], p[P.PHI_C], p[P.K2], p[P.K3], p[P.K4],
-               p[P.DILATANCY] > 0.5, j1 - j0, kf[KF_PB, j0:], kf[KF_TANPSI, j0:])
     # φ^s of the cells j − 1, j (rolled along the loop: one division per cell)
     phi_next = _phi_s(U, j0 - 1)
     phi_here = _phi_s(U, j0)
@@ -170,7 +139,6 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
         e[3] += dt * gs_c[j] * hf
         e[5] += dt * gs_c[j] * hs
         e[7] += dt * gs_c[j] * hw
-        p_b = 0.0
         s_rate = 0.0
         if hm > h_min:
             # an empty neighbour counts as this cell's φ^s
@@ -191,15 +159,8 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
                                            U[2, j + 1] * gc_c[j + 1], theta) * inv_dx
                 e[7] -= dt * hw * dload
                 e[5] -= dt * gamma * hs * dload
-            # shear across the mixture is relative to the bed, which moves in a drum (as the
-            # basal friction, numerics.mixture_sources.layer_friction)
-            us = _vel(hs, U[5, j]) - geo[3, j]
-            p_b, tan_psi = kf[KF_PB, j], kf[KF_TANPSI, j]  # pressure_and_dilatancy, above
-            s_rate = 3.0 * abs(us) * tan_psi  # h^m γ̇ tanψ with γ̇ = 3|ū^s|/h^m, Eq. 85
-        elif hs > 0.0:
-            # a mixture film below h_min: no dilatancy, but its grains keep the friction of
-            # their buoyant weight (Eq. 79), as a pure-grain film keeps its own
-            p_b = max((p[P.RHO_S] - p[P.RHO_F]) * hs * gc, 0.0)
+        # the dilatancy part h^m γ̇ tanψ of S is stiff: it is integrated with the other stiff
+        # sources below (mixture_sources.dilatancy_relaxation); the divergence part stays here
         if hw > 0.0:
             s_rate -= (R[j] - R[j - 1]) * inv_dx  # − ∂x(h^m φ^f (ū^s − ū^f))
         for r in range(0, ROWS, 2):
@@ -224,13 +185,15 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             continue
         settle_dilute_mixture(e, p[P.PHI_SETTLE], phi_g)
         mix_pure_layers(e, phi_g)
+        cap_packing(e, p)
+        u_wall = geo[3, j]
+        p_b = buoyant_weight(e, gc, p)
         if a0 == 0.0 and manning:  # Manning's k from the first stage, kept
             kf[KF_FLUID, j] = manning_coefficient(e[2], p[P.G], p[P.MANNING], h_min) if e[2] > 0.0 else 0.0
             hm_e = e[4] + e[6]
             kf[KF_MIX, j] = manning_coefficient(hm_e, p[P.G], p[P.MANNING], h_min) if hm_e > 0.0 else 0.0
         k_fluid = kf[KF_FLUID, j] if manning else 0.0
         k_mix = kf[KF_MIX, j] if manning else 0.0
-        u_wall = geo[3, j]
         ug, uf, us, uw, share, locked, pending, u_rel, load, c_v = friction_before_basal(
             e, dt_f, gc, kappa_c[j], p_b, k_fluid, k_mix, u_wall, p)
         if pending:  # the μ(Iv) basal friction: solved for all such cells at once, below
@@ -247,6 +210,8 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
         else:
             friction_after_basal(e, dt_f, gc, kappa_c[j], ug, uf, us, uw, share, locked,
                                  k_fluid, u_wall, p)
+            # dilatancy on the new velocity (the μ(Iv) batch holds no dilating cell)
+            dilatancy_relaxation(e, dt_f, gc, kappa_c[j], u_wall, p)
         for r in range(ROWS):
             Uout[r, j] = e[r]
     if batch > 0:
@@ -434,13 +399,15 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
 
 
 @njit(cache=True, error_model="numpy")
-def diagnostics(U, gc_c, u_wall, p, ng, p_b, p_e, regime):
-    """Particle basal pressure, excess pore pressure and flow regime of every interior cell
+def diagnostics(U, gc_c, kappa_c, u_wall, p, ng, p_b, p_e, regime):
+    """Basal contact (particle) pressure p_c, excess pore pressure and flow regime of every
+    interior cell (mixture_sources.bed_pressure: graflow.physics.dilatancy.contact_pressure)
     (regime codes: 0 empty, 1 pure grains, 2 pure fluid, 3 saturated mixture,
     4 under-saturated, 5 over-saturated; a layer is present where it is thicker than h_min);
     the shear is taken relative to the bed velocity ``u_wall``, as in :func:`update_stack`."""
     n = U.shape[1] - 2 * ng
     h_min = p[P.H_MIN]
+    e = np.zeros(ROWS)
     for i in range(n):
         j = i + ng
         hg, hf, hs, hw = U[0, j], U[2, j], U[4, j], U[6, j]
@@ -448,9 +415,10 @@ def diagnostics(U, gc_c, u_wall, p, ng, p_b, p_e, regime):
         p_b[i] = 0.0
         p_e[i] = 0.0
         if hm > h_min:
-            p_b[i], _, p_e[i] = pressure_and_dilatancy(
-                hm, hs / hm, desingularised_velocity(hs, U[5, j], h_min) - u_wall[j], gc_c[j],
-                p)
+            for r in range(ROWS):
+                e[r] = U[r, j]
+            e[5] = hs * desingularised_velocity(hs, U[5, j], h_min)
+            p_b[i], _, p_e[i], _ = bed_pressure(e, gc_c[j], kappa_c[j], u_wall[j], p)
             regime[i] = 4 if hg > h_min else (5 if hf > h_min else 3)
         elif hg > h_min:
             regime[i] = 1

@@ -80,7 +80,9 @@ def mu_i_velocity(u_star, h, dt, normal, mu1, mu2, i0, d, phi, h_min, gain=1.0):
     a = dt * normal * gain
     if w <= a * mu1:
         return 0.0
-    c = inertial_number_per_velocity(max(h, h_min), d, phi, normal)
+    # the inertial number over at least one grain diameter: a film thinner than a grain is
+    # not sheared over its own thickness (docs/model.md, μ(I) on films)
+    c = inertial_number_per_velocity(max(h, max(h_min, d)), d, phi, normal)
     bq = i0 + c * (a * mu2 - w)
     cq = i0 * (w - a * mu1)  # minus the constant term, > 0
     disc = math.sqrt(bq * bq + 4.0 * c * cq)

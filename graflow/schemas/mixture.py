@@ -81,6 +81,17 @@ class Mixture(SchemaModel):
         gt=0.0,
         le=0.74,
     )
+    min_equilibrium_volume_fraction: float = quantity(
+        0.4,
+        description="floor φ_lo of the equilibrium packing φ^eq = φ^c − K2 Iv (Eq. 18): the linear law "
+        "is a small-Iv expansion (Pailha & Pouliquen 2009) and falls below zero at Iv > φ^c/K2; graflow "
+        "clamps φ^eq to [φ_lo, φ^c] (docs/two-phase.md, Section 3.2), dimensionless, in "
+        "(settling_volume_fraction, critical_volume_fraction)",
+        units="1",
+        symbol="φ_lo",
+        gt=0.0,
+        lt=0.74,
+    )
     settling_volume_fraction: float = quantity(
         0.05,
         description="below this solid volume fraction the mixture's grains form no skeleton: the layer "
@@ -112,5 +123,17 @@ class Mixture(SchemaModel):
                 ("max_volume_fraction",),
                 f"must be greater than critical_volume_fraction ({self.critical_volume_fraction})",
                 self.max_volume_fraction,
+            )
+        if not self.min_equilibrium_volume_fraction < self.critical_volume_fraction:
+            raise SchemaProblems.single(
+                ("min_equilibrium_volume_fraction",),
+                f"must be less than critical_volume_fraction ({self.critical_volume_fraction})",
+                self.min_equilibrium_volume_fraction,
+            )
+        if not self.min_equilibrium_volume_fraction > self.settling_volume_fraction:
+            raise SchemaProblems.single(
+                ("min_equilibrium_volume_fraction",),
+                f"must be greater than settling_volume_fraction ({self.settling_volume_fraction})",
+                self.min_equilibrium_volume_fraction,
             )
         return self

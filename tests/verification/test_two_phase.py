@@ -252,11 +252,26 @@ def test_water_drains_from_a_resting_deposit_and_runs_ahead():
     r = _run(parse_scene(data))
     f = r.fields
     grains, fluid = _volumes(r)
-    assert np.abs(grains / grains[0] - 1).max() < 1e-12
+    # both phases exact (round-off) until the water reaches the outlet at about 0.5 s; a
+    # sub-grain film of grains that the water carries then leaves through it (graflow 0.1
+    # settled that film at once into a pure-grain layer and re-saturated it, issue 11's
+    # "settles and refills"): 1.1e-4 of the grains at t = 1 s (N = 200), below 1e-3
+    assert abs(grains[1] / grains[0] - 1) < 1e-12
+    assert 0.0 <= 1.0 - grains[-1] / grains[0] < 1e-3
     deposit_front = r.x[f["mixture_layer_thickness"][-1] > 1e-3].max()
     water_front = r.x[f["fluid_layer_thickness"][-1] > 1e-4].max()
     assert water_front > deposit_front + 0.3
-    assert (f["flow_regime"][-1] == REGIME["pure_fluid"]).sum() > 50
+    # ahead of the deposit most of the water is free water: the mixture there is a film of
+    # grains the water carries, a tenth of a grain diameter thick on average (graflow 0.1
+    # settled it into pure grains at once: 99 % free water, 84 pure-fluid cells; now 88 %,
+    # the film under the water makes those cells over-saturated). 0.8: the share that says
+    # "mostly free water" with margin for the film
+    ahead = r.x > deposit_front
+    hm, hf = f["mixture_layer_thickness"][-1], f["fluid_layer_thickness"][-1]
+    phi = np.nan_to_num(f["mixture_layer_solid_volume_fraction"][-1])
+    free = hf[ahead].sum() / (hf[ahead].sum() + (hm * (1 - phi))[ahead].sum())
+    assert free > 0.8, free
+    assert (hm * phi)[ahead].mean() < 0.1 * 4e-3
     # the grains stay: 99 % of the grain volume within 0.3 m of the initial front
     dx = r.x[1] - r.x[0]
     g = 0.6 * f["grain_layer_thickness"][-1] + (f["mixture_layer_thickness"][-1]

@@ -78,8 +78,9 @@ def test_mu_i_solves_its_implicit_equation(u_star, dt, h, normal):
     if abs(u_star) <= dt * normal * MU1:
         assert u == 0.0  # the static threshold μ(0) = μ1
     else:
-        mu = mu_of_inertial_number(inertial_number_per_velocity(h, d, phi, normal) * abs(u),
-                                   MU1, MU2, i0)
+        # I over at least one grain diameter (films: graflow.physics.friction.mu_i_velocity)
+        mu = mu_of_inertial_number(inertial_number_per_velocity(max(h, d), d, phi, normal)
+                                   * abs(u), MU1, MU2, i0)
         assert math.isclose(abs(u) + dt * normal * mu, abs(u_star), rel_tol=1e-10,
                             abs_tol=1e-13)
 

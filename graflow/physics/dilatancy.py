@@ -1,0 +1,182 @@
+"""Dilatancy of the saturated mixture as graflow integrates it (paper Eqs. 17–18, 72–80, 85):
+the closures on physical thicknesses and pressures, and the exact relaxation of φ^s.
+
+The printed closures (:func:`graflow.physics.mixture.basal_particle_pressure`) are kept as the
+reference form; the solver uses these, which differ in four documented ways
+(docs/two-phase.md, Section 3.2–3.3 and 4):
+
+1. **Shear thickness.** γ̇ = 3|ū^s − u_b|/h_γ with h_γ = max(h^m + h^g, d)
+   (:func:`shear_thickness`): the grains of an upper pure-grain layer rest on the mixture's
+   skeleton and shear with it, and no granular layer is sheared over less than one grain.
+2. **One contact pressure.** Iv = η γ̇/p_c in Eq. 18 (hence Eq. 73) and in Eq. 86, with
+   p_c = p_b + p_extra the whole normal stress the grain contacts at the bed carry: the
+   mixture's own buoyant weight and excess pore pressure (Eq. 80) plus ``p_extra``, the
+   weight of an upper grain layer and the curvature loads (model-notes 7).
+3. **Bounded equilibrium packing.** φ^eq = φ^c − K2 Iv is clamped to [φ_lo, φ^c]: the linear
+   law of Pailha & Pouliquen (2009) is a small-Iv expansion and falls below zero at Iv > φ^c/K2.
+4. **Effective stress ≥ 0.** p_c ≥ 0: the excess pore pressure at most liquefies the bed
+   contacts (p_e ≤ the buoyant overburden P0 + p_extra).
+
+The dilatancy transfer M^s, M^f (Eqs. 75, 78) changes φ^s at the rate
+dφ^s/dt = −γ̇ φ^s tanψ whichever phase moves (fluid in or out, grains up or back down), with
+tanψ = K3 (φ^s − φ^eq). :func:`relaxed_volume_fraction` integrates it exactly for a frozen
+γ̇, equilibrium φ* and slope, so that it never overshoots φ* and the time step is not
+limited by it.
+"""
+
+import math
+
+from numba import njit
+
+#: Kozeny–Carman constant (as graflow.physics.mixture.KOZENY_CARMAN) in E of Eq. 80
+_KC = 150.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def shear_thickness(hm, hg, d):
+    """h_γ = max(h^m + h^g, d) [m], the thickness over which γ̇ = 3|ū^s − u_b|/h_γ is taken
+    (Eq. 85 on the whole granular column, at least one grain diameter d)."""
+    return max(hm + hg, d)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def contact_pressure(h, h_shear, phi_s, us, p_extra, rho_s, rho_f, gc, eta, d, phi_c, phi_lo,
+                     k2, k3, k4, dilatancy):
+    """(p_c, tanψ, p_e) [Pa, -, Pa] at the bed of a mixture of thickness ``h`` = h^m.
+
+    p_c = P0 + p_extra + E tanψ (Eq. 80 with the load ``p_extra`` [Pa] from above and from
+    curvature), tanψ = K3 (φ^s − φ^eq) (Eq. 73), φ^eq = max(φ^c − K2 η γ̇/p_c, φ_lo),
+    γ̇ = 3|us|/h_shear; P0 = (ρ^s* − ρ^f*) h φ^s g cosζ (≥ 0), E = K4 150 η (φ^s)²
+    h |us|/((1 − φ^s)³ d²). Unclamped, x = p_c solves x² − (P0 + p_extra + E A) x − E B = 0
+    (A = K3 (φ^s − φ^c), B = K3 K2 η γ̇), one non-negative root; where that root puts φ^eq
+    below φ_lo, tanψ = K3 (φ^s − φ_lo) and p_c follows from Eq. 80. p_c is floored at 0
+    (liquefied). p_e = P0 + p_extra − p_c is the excess pore pressure (≤ the buoyant
+    overburden). Without ``dilatancy``: (max(P0 + p_extra, 0), 0, 0)."""
+    p0 = max((rho_s - rho_f) * h * phi_s * gc, 0.0)
+    load = p0 + p_extra
+    if not dilatancy or h <= 0.0:
+        return max(load, 0.0), 0.0, 0.0
+    phi_f = 1.0 - phi_s
+    e = k4 * _KC * eta * phi_s * phi_s / (phi_f * phi_f * phi_f * d * d) * h * abs(us)
+    a = k3 * (phi_s - phi_c)
+    visc = k2 * eta * 3.0 * abs(us) / h_shear  # K2 η γ̇ [Pa]
+    lin = load + e * a
+    c = e * k3 * visc
+    root = math.sqrt(lin * lin + 4.0 * c)
+    x = 0.5 * (lin + root) if lin >= 0.0 else 2.0 * c / (root - lin)
+    if x > 0.0 and phi_c - visc / x >= phi_lo:
+        tan_psi = a + k3 * visc / x
+    else:  # φ^eq at its floor (or no contact under shear): Eq. 73 with φ^eq = φ_lo
+        tan_psi = k3 * (phi_s - phi_lo)
+        x = load + e * tan_psi
+    x = max(x, 0.0)
+    return x, tan_psi, load - x
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def equilibrium_volume_fraction(h, h_shear, phi_s, us, p_extra, rho_s, rho_f, gc, eta,
+                                phi_c, phi_lo, k2):
+    """φ* [-], the φ^s at which tanψ = 0 for the current load: there p_c = P0 + p_extra
+    (no excess pore pressure, Eq. 80) and φ* = clamp(φ^c − K2 η γ̇/p_c, φ_lo, φ^c) (Eq. 18);
+    φ_lo where there is no contact load under shear, φ^c without shear."""
+    load = max((rho_s - rho_f) * h * phi_s * gc, 0.0) + p_extra
+    visc = k2 * eta * 3.0 * abs(us) / h_shear
+    if load <= 0.0:
+        return phi_lo if visc > 0.0 else phi_c
+    return min(max(phi_c - visc / load, phi_lo), phi_c)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def relaxed_volume_fraction(phi0, phi_star, rate, dt):
+    """φ^s after dt of dφ/dt = −rate φ (φ − φ*) (the dilatancy transfer with tanψ ≈ K (φ − φ*),
+    rate = γ̇ K [s-1]), exactly: φ = φ* φ0/(φ0 + (φ* − φ0) e^{−rate φ* dt}). Monotone between φ0
+    and φ*, never past φ*, φ* a fixed point; rate·dt of any size."""
+    if rate <= 0.0 or dt <= 0.0 or phi0 == phi_star:
+        return phi0
+    decay = math.exp(-rate * phi_star * dt)
+    # as φ0 + δ, δ = φ0 (φ* − φ0)(1 − e)/(φ0 + (φ* − φ0) e): δ has the sign of φ* − φ0
+    # exactly, so round-off never moves the mixture the wrong way
+    gap = phi_star - phi0
+    return phi0 + phi0 * gap * (1.0 - decay) / (phi0 + gap * decay)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def relaxation_slope(tan_psi, phi0, phi_star, k3):
+    """K [-] of tanψ ≈ K (φ^s − φ*): the secant tanψ/(φ0 − φ*) through the current state and
+    the equilibrium, where both have one sign and |φ0 − φ*| > 1e-12; K3 otherwise (the slope of
+    Eq. 73 without the pore-pressure feedback). The secant carries the feedback of Eq. 80,
+    which slows the transfer of fine, dense mixtures (the excess pore pressure)."""
+    dphi = phi0 - phi_star
+    if abs(dphi) > 1e-12 and tan_psi * dphi > 0.0:
+        return tan_psi / dphi
+    return k3
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _pressure_of_speed(v, load, e1, a, k3, k2q, phi_s, phi_c, phi_lo):
+    """p_c(v) and dp_c/dv of :func:`contact_pressure` as functions of the grain speed v
+    (E = e1 v, K2 η γ̇ = k2q v): the branch of Eq. 73 with φ^eq above φ_lo, else φ_lo."""
+    b = load + e1 * a * v
+    c = e1 * k3 * k2q * v * v
+    root = math.sqrt(b * b + 4.0 * c)
+    x = 0.5 * (b + root) if b >= 0.0 else 2.0 * c / (root - b)
+    if x > 0.0 and phi_c - k2q * v / x >= phi_lo:
+        dx = (e1 * a * x + 2.0 * e1 * k3 * k2q * v) / root if root > 0.0 else 0.0
+    else:
+        t = k3 * (phi_s - phi_lo)
+        x = load + e1 * v * t
+        dx = e1 * t
+    if x <= 0.0:
+        return 0.0, 0.0
+    return x, dx
+
+
+@njit(cache=True, error_model="numpy")
+def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, mu2, i0,
+                        rate_terms):
+    """Speed v ≥ 0 after the μ(Iv) basal friction (Eq. 86) with the contact pressure taken at
+    the new speed (backward Euler in the pore-pressure feedback of Eqs. 73, 80):
+    v + a_dt F(v) = w, F(v) = μ(Iv) p_c(v) = μ1 p_c + (μ2 − μ1) p_c Iv/(I0 + Iv) + q v
+    + (5/2) φ^c √(p_c q v), Iv = q v/p_c, q = 3η/h_γ [Pa s m-1], p_c(v) of
+    :func:`contact_pressure` with E = e1 v (``load`` = P0 + p_extra, ``a`` = K3 (φ^s − φ^c),
+    ``k2q`` = K2 q). ``a_dt`` = Δt/(ρ^s* m) [m2 s kg-1 … per unit grain volume], ``w`` = |u*|.
+
+    With E ≫ P0/|A| (fine grains, dense) p_c grows with v and the friction acts as a stiff
+    viscosity; lagging p_c by a step alternates stop and surge. Grains at rest stay at rest
+    while w ≤ a_dt μ1 p_c(0). Otherwise the root in (0, w] is found in s = √v (smooth where
+    the √Iv term is not) by Newton safeguarded by bisection, to |Δs| ≤ 1e-10 s; where F
+    falls with v (loose mixtures, liquefaction) the root found is one of the roots.
+    ``rate_terms`` 0 drops the q v and √Iv terms (Coulomb friction μ1 = μ2 = tanδ)."""
+    x0 = max(load, 0.0)
+    if w <= a_dt * mu1 * x0:
+        return 0.0
+    dmu = mu2 - mu1
+    lo, hi = 0.0, math.sqrt(w)
+    s = hi
+    for _ in range(60):
+        v = s * s
+        x, dx = _pressure_of_speed(v, load, e1, a, k3, k2q, phi_s, phi_c, phi_lo)
+        den = i0 * x + q * v
+        t2 = x * q * v / den if den > 0.0 else 0.0
+        dt2 = q * (q * dx * v * v + i0 * x * x) / (den * den) if den > 0.0 else 0.0
+        qx = q * x
+        t4 = s * math.sqrt(qx)
+        dt4 = (qx + q * dx * v) / math.sqrt(qx) if qx > 0.0 else 0.0
+        g = v + a_dt * (mu1 * x + dmu * t2 + rate_terms * (q * v + 2.5 * phi_c * t4)) - w
+        if g == 0.0:
+            return v
+        if g > 0.0:
+            hi = s
+        else:
+            lo = s
+        dg = 2.0 * s + a_dt * (2.0 * s * (mu1 * dx + dmu * dt2 + rate_terms * q)
+                               + rate_terms * 2.5 * phi_c * dt4)
+        s_new = s - g / dg if dg > 0.0 else -1.0
+        newton = lo < s_new < hi
+        if not newton:
+            s_new = 0.5 * (lo + hi)
+        if abs(s_new - s) <= (1e-10 if newton else 1e-14) * s_new:
+            s = s_new
+            break
+        s = s_new
+    return s * s

@@ -1,0 +1,100 @@
+"""What a user reads off a two-phase run, and the distance between two runs in those terms:
+the Δt and grid convergence studies (workflows/dt_convergence.py,
+tests/verification/test_dt_convergence.py).
+
+From the raw fields of :func:`graflow.solver.run` (a :class:`graflow.result.RunResult`):
+
+* the **equivalent thickness of each phase** [m]: grains φ^g h^g + φ^s h^m, fluid
+  h^pf + (1 − φ^s) h^m (what a deposit profile or a flow-depth gauge of that phase shows);
+* the **grain front** and the **fluid front** [m]: the farthest cell centre where that phase's
+  equivalent thickness exceeds ``threshold`` (1 mm by default, as the comparison module);
+* the **regime fractions** [-]: the share of the wet cells (any layer thicker than h_min)
+  in each of the five flow regimes.
+
+:func:`distance` compares a run with a reference of the same scene (its profiles
+interpolated onto the reference's cells) over every output time after 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+PHASES = ("grains", "fluid")
+N_REGIMES = 6  # graflow.variables.FLOW_REGIMES: 0 empty, 1–5 the regimes
+
+
+def _field(result, name: str) -> np.ndarray:
+    fields = result.fields
+    if name in fields:
+        return np.nan_to_num(np.asarray(fields[name], float))
+    return np.zeros((len(result.times), len(result.x)))
+
+
+def phase_profiles(result) -> dict[str, np.ndarray]:
+    """Equivalent thickness of each phase [m], shape (time, cell)."""
+    hg, hf = _field(result, "grain_layer_thickness"), _field(result, "fluid_layer_thickness")
+    hm = _field(result, "mixture_layer_thickness")
+    phi = _field(result, "mixture_layer_solid_volume_fraction")
+    phi_g = float(result.scene.grains.volume_fraction) if result.scene.grains else 0.0
+    return {"grains": phi_g * hg + phi * hm, "fluid": hf + (1.0 - phi) * hm}
+
+
+def fronts(result, threshold: float = 1e-3) -> dict[str, np.ndarray]:
+    """Front of each phase [m] per output time (NaN where no cell exceeds ``threshold``)."""
+    out = {}
+    for phase, h in phase_profiles(result).items():
+        wet = h > threshold
+        last = np.where(wet.any(axis=1), wet.shape[1] - 1 - np.argmax(wet[:, ::-1], axis=1), -1)
+        out[phase] = np.where(last >= 0, result.x[np.maximum(last, 0)], np.nan)
+    return out
+
+
+def regime_fractions(result) -> np.ndarray:
+    """Share of the wet cells in each regime code, shape (time, 6) (column 0 is 0)."""
+    regime = np.asarray(result.fields.get("flow_regime", np.zeros((len(result.times), 1))),
+                        int)
+    out = np.zeros((regime.shape[0], N_REGIMES))
+    for k in range(regime.shape[0]):
+        counts = np.bincount(regime[k], minlength=N_REGIMES)[:N_REGIMES].astype(float)
+        wet = counts[1:].sum()
+        if wet > 0:
+            out[k, 1:] = counts[1:] / wet
+    return out
+
+
+def distance(run, reference, threshold: float = 1e-3) -> dict[str, float]:
+    """Distance of ``run`` from ``reference`` (same scene, same output times):
+
+    * ``grains_l1``, ``fluid_l1``: relative L1 of the phase's equivalent-thickness profile,
+      Σ|h − h_ref| / Σ|h_ref| over every output time after 0 and every reference cell [-];
+    * ``grains_front``, ``fluid_front``: largest front difference over the output times [m]
+      (times where only one of the two has a front count as the whole domain length);
+    * ``regimes``: largest difference of a regime fraction over the output times [-].
+    """
+    if len(run.times) != len(reference.times):
+        raise ValueError("the runs have different output times")
+    out = {}
+    p, p_ref = phase_profiles(run), phase_profiles(reference)
+    for phase in PHASES:
+        a = np.array([np.interp(reference.x, run.x, p[phase][k])
+                      for k in range(1, len(run.times))])
+        b = p_ref[phase][1:]
+        norm = np.abs(b).sum()
+        out[f"{phase}_l1"] = float(np.abs(a - b).sum() / norm) if norm > 0 else 0.0
+    f, f_ref = fronts(run, threshold), fronts(reference, threshold)
+    length = float(reference.x[-1] - reference.x[0])
+    for phase in PHASES:
+        a, b = f[phase][1:], f_ref[phase][1:]
+        diff = np.where(np.isnan(a) & np.isnan(b), 0.0,
+                        np.where(np.isnan(a) | np.isnan(b), length, np.abs(a - b)))
+        out[f"{phase}_front"] = float(diff.max()) if diff.size else 0.0
+    out["regimes"] = float(np.abs(regime_fractions(run)[1:]
+                                  - regime_fractions(reference)[1:]).max())
+    return out
+
+
+def observed_orders(errors: list[float], ratio: float = 2.0) -> list[float]:
+    """log(e_k/e_{k+1})/log(ratio) of successive errors (NaN where one is 0)."""
+    e = np.asarray(errors, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return [float(v) for v in np.log(e[:-1] / e[1:]) / np.log(ratio)]

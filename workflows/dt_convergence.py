@@ -1,0 +1,126 @@
+"""Δt and grid convergence of two-phase runs, on what a user reads (issue 11).
+
+For every scene: the Courant numbers 0.4, 0.2, 0.1, 0.05 against a Courant-0.0125 reference
+at N cells, and N at Courant 0.4 against 2N (the discretisation-error yardstick); optionally
+(--grid) N, 2N, 4N, 8N against 16N at Courant 0.4. Distances are those of
+:func:`graflow.tradeoff.convergence.distance`: relative L1 of each phase's equivalent
+thickness, the grain and fluid fronts, the regime fractions; observed orders between
+successive levels. Writes ``workflows/results/dt_convergence.json``.
+
+Scenes: the dense and loose saturated columns (experiments/scenes/saturated_column_*.yaml)
+with grain diameters 0.1, 0.5, 2.5 and 8 mm, and the two-phase runs of the cases
+(``--cases``: experiment names, default the Taylor-Noonan saturated, He et al. fine and
+coarse, Ceccato and the drum).
+
+    python workflows/dt_convergence.py [--columns-only] [--cases NAME ...] [--grid]
+                                       [--cells N] [--end-time T]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import yaml
+
+from graflow.campaign.files import write_json
+from graflow.schemas import parse_scene
+from graflow.solver import run
+from graflow.tradeoff.convergence import distance, observed_orders
+
+ROOT = Path(__file__).resolve().parents[1]
+COURANTS = (0.4, 0.2, 0.1, 0.05)
+REFERENCE_COURANT = 0.0125
+DIAMETERS = (1e-4, 5e-4, 2.5e-3, 8e-3)
+
+
+def column(packing: str, diameter: float, cells: int = 140, end_time: float = 0.5) -> dict:
+    """The saturated column of experiments/scenes (dense φ^s0 = 0.6 or loose 0.55) with grains
+    of ``diameter`` [m], ``cells`` cells, output every 0.05 s to ``end_time``."""
+    data = yaml.safe_load((ROOT / "experiments" / "scenes"
+                           / f"saturated_column_{packing}.yaml").read_text())
+    data["grains"]["diameter"] = diameter
+    data["domain"]["cells"] = cells
+    data["numerics"].update(end_time=end_time, output_interval=0.05)
+    data.pop("gauges", None)
+    return data
+
+
+def with_numerics(data: dict, courant: float | None = None, cells: int | None = None) -> dict:
+    out = {**data, "numerics": dict(data["numerics"]), "domain": dict(data["domain"])}
+    if courant is not None:
+        out["numerics"]["courant"] = courant
+    if cells is not None:
+        out["domain"]["cells"] = cells
+    return out
+
+
+def study(data: dict, grid: bool = False) -> dict:
+    """Δt (and grid) convergence of one scene (a scene mapping)."""
+    n = int(data["domain"]["cells"])
+    t0 = time.perf_counter()
+    ref = run(parse_scene(with_numerics(data, REFERENCE_COURANT)))
+    runs = {c: run(parse_scene(with_numerics(data, c))) for c in COURANTS}
+    fine = run(parse_scene(with_numerics(data, 0.4, 2 * n)))
+    dt_dist = {c: distance(runs[c], ref) for c in COURANTS}
+    out = {"cells": n, "dx": float(ref.x[1] - ref.x[0]),
+           "dt": {str(c): dt_dist[c] for c in COURANTS},
+           "grid_n_vs_2n": distance(runs[0.4], fine),
+           "steps": {str(c): runs[c].steps for c in COURANTS} | {"reference": ref.steps}}
+    out["dt_orders"] = {key: observed_orders([dt_dist[c][key] for c in COURANTS])
+                        for key in ("grains_l1", "fluid_l1")}
+    if grid:
+        levels = [n, 2 * n, 4 * n, 8 * n]
+        finest = run(parse_scene(with_numerics(data, 0.4, 16 * n)))
+        g_runs = {m: (runs[0.4] if m == n else fine if m == 2 * n
+                      else run(parse_scene(with_numerics(data, 0.4, m)))) for m in levels}
+        g_dist = {m: distance(g_runs[m], finest) for m in levels}
+        out["grid"] = {str(m): g_dist[m] for m in levels}
+        out["grid_orders"] = {key: observed_orders([g_dist[m][key] for m in levels])
+                              for key in ("grains_l1", "fluid_l1")}
+    out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+def case_scenes(names: list[str]) -> dict[str, dict]:
+    from experiments import REGISTRY
+
+    out = {}
+    for name in names:
+        case = REGISTRY[name]
+        for run_name, scene in case.runs().items():
+            if scene.mixture is not None and (scene.fluid is not None):
+                out[f"{name}/{run_name}"] = scene.model_dump(mode="json")
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--columns-only", action="store_true")
+    ap.add_argument("--cases", nargs="*", default=["taylor-noonan-2022-saturated",
+                                                   "he-2022-immersed-fine",
+                                                   "he-2022-immersed-coarse", "ceccato-2020",
+                                                   "leonardi-2015-drum"])
+    ap.add_argument("--grid", action="store_true", help="also N … 8N against 16N")
+    ap.add_argument("--cells", type=int, default=140)
+    ap.add_argument("--end-time", type=float, default=0.5)
+    ap.add_argument("--out", default=str(ROOT / "workflows" / "results" / "dt_convergence.json"))
+    args = ap.parse_args()
+    scenes = {f"column_{packing}_d{d * 1e3:g}mm": column(packing, d, args.cells, args.end_time)
+              for packing in ("dense", "loose") for d in DIAMETERS}
+    if not args.columns_only:
+        scenes.update(case_scenes(args.cases))
+    results = {}
+    for name, data in scenes.items():
+        results[name] = study(data, grid=args.grid)
+        r = results[name]
+        print(f"{name}: Cr 0.4 vs {REFERENCE_COURANT}: grains L1 {r['dt']['0.4']['grains_l1']:.3g}"
+              f" front {r['dt']['0.4']['grains_front']:.3g} m; N vs 2N grains L1 "
+              f"{r['grid_n_vs_2n']['grains_l1']:.3g}; orders {r['dt_orders']['grains_l1']}"
+              f" ({r['wall_s']:.0f} s)", flush=True)
+        write_json(Path(args.out), results)
+
+
+if __name__ == "__main__":
+    main()
