@@ -15,10 +15,19 @@ pair   layer               h-like                     momentum         equations
 
 Fluxes: ``(q, q ū + ½ g cosζ h^g²)`` for the pure layers and ``(q, q ū + ½ g cosζ h^m h_k)``
 for the mixture phases (½ g cosζ (h^m)² φ^k, Eqs. 46–47). The speed bound at a face is
-a± from ū_k ± √(g cosζ H) over the pairs present on either side, with H = h^g + h^pf + h^m
+a± from ū_k ± w_L √(g cosζ H) over the pairs present on either side, with H = h^g + h^pf + h^m
 the whole stack: for one medium it is the exact single-layer bound, so the two-phase kernels
 reduce to the single-medium ones (tested), and tests/verification checks it against the
 spectral radius of the numerically computed flux Jacobian.
+
+w_L, the weight of layer L (grains, fluid, mixture: both mixture pairs share h^m) at a face,
+makes the bound continuous in a vanishing layer (docs/numerics.md, "Vanishing layers"):
+with H_L the layer's larger edge thickness at the face and T = min(h_min, max_L H_L),
+w_L = min(1, H_L / T). A layer thicker than h_min, and the thickest layer at a face whose
+layers are all thinner (a thin front), have w = 1: the unweighted bound. A film of thickness ε
+next to a layer thicker than h_min has w = ε / h_min, so it adds only its own velocity
+ū_k (which bounds its own flux: positivity) and O(ε) of the whole-stack sound speed; a
+film at rest in a moving stack no longer widens a± by ū ∓ c.
 """
 
 import math
@@ -108,7 +117,11 @@ def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1):
 # the pairs then absent; a fresh scratch holds 0, "none known")
 AP, AM, INV, C_M, C_P, HMIX_M, HMIX_P, U_M, U_P, WALL_H, WALL_U = 0, 1, 2, 3, 4, 5, 6, 7, 11, 15, 16
 ZEROED = 17
-N_FX = 18
+# and the weights w_L of the grain, fluid and mixture layers at each face (module docstring;
+# written only where two layers or more are present somewhere)
+W_G, W_F, W_M = 18, 19, 20
+N_FX = 21
+LAYER_OF = (W_G, W_F, W_M, W_M)  # the weight row of each pair
 
 
 # The passes below run over the faces f = NG − 1 … f1 − 1 from a constant start and index
@@ -127,10 +140,34 @@ def _face_totals(h0, h1, h2, h3, gc_e, f1, c, hmix):
         hmix[f] = hs + max(h3[f], 0.0)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def layer_weight(h_layer, threshold, inv_threshold):
+    """w_L = min(1, H_L / T) (module docstring), from 1/T: exactly 1 where H_L ≥ T, so also
+    where T = 0 (nothing at the face: the product with 1/T = ∞ is not selected)."""
+    return 1.0 if h_layer >= threshold else h_layer * inv_threshold
+
+
 @njit(cache=True, error_model="numpy")
-def _pair_speeds(hr, qr, hl, ql, c_m, c_p, h_min, u_m, u_p, ap, am, f1):
+def _layer_weights(g_m, f_m, s_m, w_m, g_p, f_p, s_p, w_p, h_min, wg, wf, wm, f1):
+    """The weights w_L of the grain, fluid and mixture layers at every face from their edge
+    thicknesses on either side (− and +)."""
+    for f in range(NG - 1, f1):
+        hg = max(max(g_m[f], 0.0), max(g_p[f], 0.0))
+        hf = max(max(f_m[f], 0.0), max(f_p[f], 0.0))
+        hmix = max(max(s_m[f], 0.0) + max(w_m[f], 0.0), max(s_p[f], 0.0) + max(w_p[f], 0.0))
+        threshold = min(h_min, max(hg, max(hf, hmix)))
+        inv = 1.0 / threshold  # one division for the three layers
+        wg[f] = layer_weight(hg, threshold, inv)
+        wf[f] = layer_weight(hf, threshold, inv)
+        wm[f] = layer_weight(hmix, threshold, inv)
+
+
+@njit(cache=True, error_model="numpy")
+def _pair_speeds(hr, qr, hl, ql, c_m, c_p, w, weighted, h_min, u_m, u_p, ap, am, f1):
     """Edge velocities of one pair (desingularised; 0 where it is absent) and its share of the
-    one-sided speeds: a⁺ = max(0, ū ± c over the pairs present), a⁻ likewise."""
+    one-sided speeds: a⁺ = max(0, ū + w c over the pairs present), a⁻ = min(0, ū − w c)
+    (w: the pair's layer weight, read only if ``weighted``; else 1, as where one layer is
+    present: the products are skipped so that the single-layer bound is kept bit for bit)."""
     for f in range(NG - 1, f1):
         hm = max(hr[f], 0.0)
         hp = max(hl[f], 0.0)
@@ -138,8 +175,10 @@ def _pair_speeds(hr, qr, hl, ql, c_m, c_p, h_min, u_m, u_p, ap, am, f1):
         up = desingularised_velocity(hp, ql[f], h_min) if hp > 0.0 else 0.0
         u_m[f] = um
         u_p[f] = up
-        hi = max(um + c_m[f] if hm > 0.0 else 0.0, up + c_p[f] if hp > 0.0 else 0.0)
-        lo = min(um - c_m[f] if hm > 0.0 else 0.0, up - c_p[f] if hp > 0.0 else 0.0)
+        cm = w[f] * c_m[f] if weighted else c_m[f]
+        cp = w[f] * c_p[f] if weighted else c_p[f]
+        hi = max(um + cm if hm > 0.0 else 0.0, up + cp if hp > 0.0 else 0.0)
+        lo = min(um - cm if hm > 0.0 else 0.0, up - cp if hp > 0.0 else 0.0)
         ap[f] = max(ap[f], hi)
         am[f] = min(am[f], lo)
 
@@ -206,9 +245,15 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, ze
     Only the faces [fa, fb) ⊂ [NG − 1, NG + n) are computed, the caller's range of faces
     next to a held thickness; the others get zero fluxes and speeds (what an empty pair of
     edges gives). Each quantity is computed in a pass over the faces on 1-D rows, so that
-    the loops vectorise (about twice as fast as the face-by-face loop over the 2-D arrays)."""
+    the loops vectorise (about twice as fast as the face-by-face loop over the 2-D arrays).
+    Where two layers or more are present somewhere, each pair's share of the sound speed in
+    a± (and in the wall-face speed) carries its layer weight w_L (module docstring), so that
+    a film thinner than h_min next to a thicker layer adds only its own velocity and O(ε)."""
     ng = NG
     n = UL.shape[1] - 2 * ng
+    # two layers or more somewhere: the layer weights act (else every weight is 1)
+    layers = (present & 1) + ((present >> 1) & 1) + (1 if present & 12 else 0)
+    weighted = layers > 1
     for r in range(2 * NPAIR):
         H[r, ng - 1:fa] = 0.0
         H[r, fb:ng + n] = 0.0
@@ -234,11 +279,16 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, ze
                      fx[C_P, s:], fx[HMIX_P, s:])
         fx[AP, fa:fb] = 0.0
         fx[AM, fa:fb] = 0.0
+        if weighted:
+            _layer_weights(UR[0, s:], UR[2, s:], UR[4, s:], UR[6, s:], UL[0, s + 1:],
+                           UL[2, s + 1:], UL[4, s + 1:], UL[6, s + 1:], h_min, fx[W_G, s:],
+                           fx[W_F, s:], fx[W_M, s:], f1)
         for p in range(NPAIR):
             if present & (1 << p):
                 _pair_speeds(UR[2 * p, s:], UR[2 * p + 1, s:], UL[2 * p, s + 1:],
-                             UL[2 * p + 1, s + 1:], fx[C_M, s:], fx[C_P, s:], h_min,
-                             fx[U_M + p, s:], fx[U_P + p, s:], ap, am, f1)
+                             UL[2 * p + 1, s + 1:], fx[C_M, s:], fx[C_P, s:],
+                             fx[LAYER_OF[p], s:], weighted, h_min, fx[U_M + p, s:],
+                             fx[U_P + p, s:], ap, am, f1)
         _face_weights(ap, am, speed[s:], inv, f1)
         for p in range(NPAIR):
             if present & (1 << p):
@@ -263,17 +313,23 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, ze
         sign = -1.0 if end == 0 else 1.0
         gc = gc_e[f + 1]
         total = 0.0
-        umax = 0.0
-        for p in range(NPAIR):
-            total += max(E[2 * p, j], 0.0)
         for p in range(NPAIR):
             hp = max(E[2 * p, j], 0.0)
+            total += hp
             up_[p] = desingularised_velocity(hp, sign * E[2 * p + 1, j], h_min)
             hp_[p] = hp
-            if hp > 0.0:
-                umax = max(umax, abs(up_[p]))
-        a = umax + math.sqrt(gc * total)
+        c = math.sqrt(gc * total)
         hm = hp_[MIX_S] + hp_[MIX_F]
+        # the layer weights of the inner edge (its mirror has the same thicknesses); a is
+        # max |ū| + c over the pairs present where one layer is, bit for bit
+        threshold = min(h_min, max(hp_[GRAIN], max(hp_[FLUID], hm)))
+        inv = 1.0 / threshold if threshold > 0.0 else 0.0
+        a = 0.0
+        for p in range(NPAIR):
+            h_layer = hp_[p] if p < MIX_S else hm
+            w = layer_weight(h_layer, threshold, inv) if weighted else 1.0
+            if hp_[p] > 0.0:
+                a = max(a, abs(up_[p]) + w * c)
         HR[f] = 0.0
         for p in range(NPAIR):
             press = hp_[p] * hp_[p] if p < MIX_S else hm * hp_[p]
