@@ -46,10 +46,12 @@ def volumes(ds, phi_g, axisymmetric=False):
     zero = 0.0 * next(ds[n] for n in THICKNESS if n in ds)  # (time, x) zeros
     hg = ds.get("grain_layer_thickness", zero)
     hf = ds.get("fluid_layer_thickness", zero)
-    hm = ds.get("mixture_layer_thickness", zero)
-    phi = ds.get("mixture_layer_solid_volume_fraction", zero)
-    grains = ((phi_g * hg + hm * phi) * dx).sum("x").values
-    fluid = ((hf + hm * (1 - phi)) * dx).sum("x").values
+    # the mixture's phase volumes h^m φ^s, h^m φ^f: its solid fraction is missing (NaN) in
+    # films thinner than h_min, which still hold grains and fluid
+    hs = ds.get("mixture_layer_grain_equivalent_thickness", zero)
+    hw = ds.get("mixture_layer_fluid_equivalent_thickness", zero)
+    grains = ((phi_g * hg + hs) * dx).sum("x").values
+    fluid = ((hf + hw) * dx).sum("x").values
     return grains, fluid
 
 

@@ -56,9 +56,9 @@ def model_fronts(ds, threshold=1e-3):
     zero = np.zeros_like(ds["fluid_layer_thickness"].values if "fluid_layer_thickness" in ds
                          else ds["grain_layer_thickness"].values)
     get = lambda name: ds[name].values if name in ds else zero
-    hm, phi = get("mixture_layer_thickness"), get("mixture_layer_solid_volume_fraction")
-    fluid = get("fluid_layer_thickness") + hm * (1 - phi)
-    grains = get("grain_layer_thickness") + hm * phi
+    # the mixture's phase volumes (its solid fraction is missing in films below h_min)
+    fluid = get("fluid_layer_thickness") + get("mixture_layer_fluid_equivalent_thickness")
+    grains = get("grain_layer_thickness") + get("mixture_layer_grain_equivalent_thickness")
     front = lambda h: np.array([r[w].max() if w.any() else np.nan for w in h > threshold])
     return front(fluid), front(grains)
 

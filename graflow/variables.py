@@ -30,6 +30,9 @@ class VariableSpec:
     ``"station"`` (gauge stations) or ``"time"``.  ``attrs`` holds further CF attributes
     (``axis``, ``cf_role``, ``flag_values``/``flag_meanings``) as ``(key, value)`` pairs;
     ``dtype`` is the numpy dtype of the values (string labels: ``"str"``).
+    ``missing_where_thin`` names the thickness variable of the layer the value describes:
+    where that layer is not thicker than the scene's h_min it is absent, and the value is
+    missing (NaN in the :mod:`graflow.io.cf` datasets, :data:`FILL_VALUE` on disk).
     """
 
     name: str
@@ -42,6 +45,7 @@ class VariableSpec:
     location: str = "cell"
     attrs: tuple[tuple[str, object], ...] = ()
     dtype: str = "float64"  # e.g. "int8" for a flag variable (with flag_values/meanings)
+    missing_where_thin: str = ""
 
     def cf_attrs(self) -> dict[str, object]:
         """The NetCDF attributes of the variable, in a stable order."""
@@ -86,6 +90,10 @@ FLOW_REGIMES: tuple[str, ...] = (
 X = ("x",)
 TX = ("time", "x")
 
+#: the CF ``_FillValue`` of the variables that can be missing (``missing_where_thin``): the
+#: netCDF default fill of a double, so that readers outside graflow mask it too
+FILL_VALUE = 9.969209968386869e36
+
 _ROWS: list[VariableSpec] = [
     # --- coordinates ----------------------------------------------------------------
     VariableSpec("x", "m", "distance along the bed", X, symbol="x",
@@ -112,8 +120,12 @@ _ROWS: list[VariableSpec] = [
                                            "layer, normal to the bed (bottom of the stack)"),
     VariableSpec("mixture_layer_solid_volume_fraction", "1",
                  "saturated mixture layer solid volume fraction", TX, symbol="φ^s",
-                 description="solid volume fraction of the mixture where the layer exists, "
-                             "else 0; the fluid fraction is φ^f = 1 - φ^s"),
+                 description="solid volume fraction of the mixture where the layer is "
+                             "thicker than h_min, else missing (_FillValue); the fluid "
+                             "fraction is φ^f = 1 - φ^s; the phase volumes of thinner "
+                             "films are in mixture_layer_grain_equivalent_thickness and "
+                             "mixture_layer_fluid_equivalent_thickness",
+                 missing_where_thin="mixture_layer_thickness"),
     VariableSpec("mixture_layer_grain_velocity", "m s-1",
                  "saturated mixture layer grain velocity", TX, symbol="ū^s",
                  description="depth-averaged velocity of the grains of the mixture along "
@@ -129,7 +141,9 @@ _ROWS: list[VariableSpec] = [
                  symbol="ū^g", description="depth-averaged grain velocity along the bed"),
     VariableSpec("grain_layer_solid_volume_fraction", "1",
                  "pure-grain layer solid volume fraction", TX, symbol="φ^g",
-                 description="solid volume fraction where the layer exists, else 0"),
+                 description="solid volume fraction where the layer is thicker than "
+                             "h_min, else missing (_FillValue)",
+                 missing_where_thin="grain_layer_thickness"),
     VariableSpec("fluid_layer_thickness", "m", "pure-fluid layer thickness", TX,
                  symbol="h^pf", description="thickness of the pure-fluid layer, "
                                             "normal to the bed"),
@@ -137,7 +151,9 @@ _ROWS: list[VariableSpec] = [
                  symbol="ū^pf", description="depth-averaged fluid velocity along the bed"),
     VariableSpec("fluid_layer_fluid_volume_fraction", "1",
                  "pure-fluid layer fluid volume fraction", TX,
-                 description="1 where the layer exists, else 0"),
+                 description="1 where the layer is thicker than h_min, else missing "
+                             "(_FillValue)",
+                 missing_where_thin="fluid_layer_thickness"),
     VariableSpec("basal_excess_pore_pressure", "Pa", "basal excess pore fluid pressure", TX,
                  symbol="p_e",
                  description="excess over hydrostatic of the pore fluid pressure at the bed "
@@ -170,7 +186,23 @@ def _surface_rows(prefix: str, what: str, symbol: str, height: str) -> list[Vari
     ]
 
 
-# --- derived in graflow.io.cf (time, x): surfaces in the horizontal/vertical frame ---
+# --- derived in graflow.io.cf (time, x): the phase volumes of the mixture (defined in
+# films too, where its solid fraction is missing) and surfaces in the horizontal/vertical
+# frame
+_ROWS += [
+    VariableSpec("mixture_layer_grain_equivalent_thickness", "m",
+                 "saturated mixture layer grain volume per unit bed area", TX,
+                 symbol="h^m φ^s",
+                 description="h^m φ^s: the grain volume of the mixture per unit bed area, "
+                             "everywhere (0 without mixture), films thinner than h_min "
+                             "included"),
+    VariableSpec("mixture_layer_fluid_equivalent_thickness", "m",
+                 "saturated mixture layer pore-fluid volume per unit bed area", TX,
+                 symbol="h^m φ^f",
+                 description="h^m (1 - φ^s): the pore-fluid volume of the mixture per unit "
+                             "bed area, everywhere (0 without mixture), films thinner than "
+                             "h_min included"),
+]
 _ROWS += _surface_rows("free_surface", "free surface", "s",
                        " + ".join(layer.symbol for layer in LAYERS) + " (absent layers: 0)")
 for _i, _layer in enumerate(LAYERS):
@@ -216,6 +248,12 @@ _INTRO = """\
 * `flow_regime` is a CF flag variable: `int8`, no `units`, `flag_values` 0 to 5 and
   `flag_meanings` `empty pure_grains pure_fluid saturated_mixture under_saturated
   over_saturated` (paper Section 3.1, Figure 3);
+* the volume fractions of a layer not thicker than the scene's h_min (an absent layer or a
+  film) are missing: `_FillValue` = 9.969209968386869e36 (the netCDF default of a double)
+  on disk, NaN when read; the mixture's phase volumes per unit bed area,
+  `mixture_layer_grain_equivalent_thickness` (h^m φ^s) and
+  `mixture_layer_fluid_equivalent_thickness` (h^m φ^f), are defined everywhere, films
+  included (sum them for the phase volumes); no other variable has missing values;
 * the group `gauges` (present only when the scene has gauges) is a CF discrete sampling
   geometry with `featureType = "timeSeries"`: dimensions `station` and `gauge_time`,
   the solver fields sampled at the stations with dims (`station`, `gauge_time`);

@@ -180,8 +180,10 @@ def _field(ds: xr.Dataset, name: str) -> np.ndarray | None:
 def grain_volume_fraction(ds: xr.Dataset) -> float | None:
     """φ^g of the pure-grain layer: the dataset's maximum, else the scene's grains."""
     phi = _field(ds, "grain_layer_solid_volume_fraction")
-    if phi is not None and phi.size and np.nanmax(phi) > 0.0:
-        return float(np.nanmax(phi))
+    if phi is not None:  # missing (NaN) where the layer is thinner than h_min
+        phi = phi[np.isfinite(phi)]
+    if phi is not None and phi.size and phi.max() > 0.0:
+        return float(phi.max())
     try:
         scene = json.loads(ds.attrs["graflow_scene"])
         return float(scene["grains"]["volume_fraction"])
@@ -200,12 +202,16 @@ def phase_volumes(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
     hg = _field(ds, "grain_layer_thickness")
     hf = _field(ds, "fluid_layer_thickness")
     hm = zero if hm is None else hm
-    phis = zero if phis is None else phis
-    grain = hm * phis
+    phis = zero if phis is None else np.nan_to_num(phis, nan=0.0)
+    # the mixture's phase volumes, films thinner than h_min included (there its solid
+    # fraction is missing); files without them: h^m φ^s
+    hs = _field(ds, "mixture_layer_grain_equivalent_thickness")
+    hw = _field(ds, "mixture_layer_fluid_equivalent_thickness")
+    grain = hm * phis if hs is None else hs
     if hg is not None:
         phig = grain_volume_fraction(ds)
         grain = grain + (0.0 if phig is None else phig) * hg
-    fluid = hm * (1.0 - phis) + (zero if hf is None else hf)
+    fluid = (hm * (1.0 - phis) if hw is None else hw) + (zero if hf is None else hf)
     return grain.sum(axis=1) * dx, fluid.sum(axis=1) * dx
 
 

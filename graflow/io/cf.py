@@ -5,6 +5,11 @@ compression, fill values) live in :mod:`graflow.io.netcdf`.  Any subset of the t
 (time, x) variables may be present (the layers a run has, the mixture diagnostics, the
 int8 ``flow_regime`` flag); layer tops are stacked from the bed per
 :data:`graflow.variables.LAYERS` (mixture, grains, fluid).
+
+Absent layers: a variable with ``missing_where_thin`` in the table (the solid and fluid
+fractions of the layers) is NaN wherever its layer is not thicker than the scene's h_min
+(the solver's raw arrays keep numbers there); the mixture's phase volumes h^m φ^s and
+h^m φ^f, films included, are derived from the raw arrays, before that masking.
 """
 
 from __future__ import annotations
@@ -63,6 +68,36 @@ def _check_field(name: str, shape: tuple[int, ...], array: np.ndarray, where: st
                              f"one of its flag values {np.asarray(flags).tolist()}")
 
 
+def h_min_of(result: RunResult) -> float:
+    """The scene's h_min (0 for a scene without numerics: then only layers of zero
+    thickness count as absent)."""
+    return float(getattr(getattr(result.scene, "numerics", None), "h_min", 0.0))
+
+
+MIXTURE_GRAINS = "mixture_layer_grain_equivalent_thickness"
+MIXTURE_FLUID = "mixture_layer_fluid_equivalent_thickness"
+
+
+def output_fields(fields: dict[str, np.ndarray], h_min: float) -> dict[str, np.ndarray]:
+    """The solver's raw fields as written: the mixture's phase volumes added (where its
+    thickness and solid fraction are given, and they are not there yet), then every
+    ``missing_where_thin`` variable NaN where its layer's thickness is ≤ h_min (a variable
+    whose thickness is not among ``fields`` is kept as it is)."""
+    out = dict(fields)
+    hm = fields.get("mixture_layer_thickness")
+    phi = fields.get("mixture_layer_solid_volume_fraction")
+    if hm is not None and phi is not None:
+        hm, phi = np.asarray(hm, dtype=float), np.asarray(phi, dtype=float)
+        out.setdefault(MIXTURE_GRAINS, hm * phi)  # what volume sums computed before
+        out.setdefault(MIXTURE_FLUID, hm * (1.0 - phi))
+    for name, array in fields.items():
+        thickness = VARIABLES[name].missing_where_thin if name in VARIABLES else ""
+        if thickness and thickness in fields:
+            h = np.asarray(fields[thickness], dtype=float)
+            out[name] = np.where(h > h_min, np.asarray(array, dtype=float), np.nan)
+    return out
+
+
 def _global_attrs(result: RunResult) -> dict[str, object]:
     scene = result.scene
     attrs: dict[str, object] = {"Conventions": CONVENTIONS, "title": str(scene.title)}
@@ -115,9 +150,10 @@ def to_dataset(result: RunResult) -> xr.Dataset:
             raise ValueError(f"RunResult.{name} has shape {array.shape}, expected {shape[1:]}")
 
     data_vars: dict[str, xr.Variable] = {n: _var(n, a) for n, a in static.items()}
+    fields = output_fields(result.fields, h_min_of(result))
     for name in VARIABLES:  # table order
-        if name in result.fields:
-            data_vars[name] = _var(name, result.fields[name])
+        if name in fields:
+            data_vars[name] = _var(name, fields[name])
 
     X, Z, zeta = (static[n] for n in
                   ("bed_horizontal_position", "bed_elevation", "bed_inclination"))
@@ -145,10 +181,13 @@ def gauge_dataset(result: RunResult) -> xr.Dataset | None:
         raise ValueError(f"RunResult.gauge_x has shape {np.shape(result.gauge_x)}, "
                          f"expected {shape[:1]}")
     data_vars = {}
-    for name in VARIABLES:
-        if name in result.gauge_fields:
-            array = result.gauge_fields[name]
+    for name, array in result.gauge_fields.items():
+        if name in VARIABLES:
             _check_field(name, shape, array, "RunResult.gauge_fields")
+    fields = output_fields(result.gauge_fields, h_min_of(result))
+    for name in VARIABLES:
+        if name in fields:
+            array = fields[name]
             # the CF `coordinates` attribute ("station_x station_name") is encoding:
             # graflow.io.netcdf writes it
             data_vars[name] = _var(name, array, GAUGE_DIMS)

@@ -16,6 +16,8 @@ import netCDF4
 import numpy as np
 import xarray as xr
 
+from graflow.variables import FILL_VALUE, VARIABLES
+
 ENGINE = "netcdf4"
 FORMAT = "NETCDF4"
 GAUGE_GROUP = "gauges"
@@ -59,7 +61,11 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 def _encoding(ds: xr.Dataset) -> dict[str, dict[str, object]]:
     enc: dict[str, dict[str, object]] = {}
     for name, var in ds.variables.items():
-        e: dict[str, object] = {"_FillValue": None}  # graflow output has no missing data
+        spec = VARIABLES.get(str(name))
+        # missing data only where the table allows it (the fractions of absent layers: NaN
+        # in memory, FILL_VALUE on disk, NaN again when read); no _FillValue elsewhere
+        missing = spec is not None and bool(spec.missing_where_thin)
+        e: dict[str, object] = {"_FillValue": FILL_VALUE if missing else None}
         if np.issubdtype(var.dtype, np.floating):
             e["dtype"] = "float64"  # never downcast
         elif np.issubdtype(var.dtype, np.integer):  # flags keep their (table) dtype

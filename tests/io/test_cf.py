@@ -3,11 +3,18 @@
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from graflow.io.cf import gauge_dataset, surface_in_horizontal_frame, to_dataset, to_datasets
+from graflow.io.cf import (
+    gauge_dataset,
+    output_fields,
+    surface_in_horizontal_frame,
+    to_dataset,
+    to_datasets,
+)
 from graflow.result import FailureDiagnostic, RunResult
 from graflow.variables import FLOW_REGIMES, LAYERS, VARIABLES
 
@@ -25,12 +32,18 @@ MIXTURE_DIAGNOSTICS = ("basal_excess_pore_pressure", "basal_particle_pressure", 
 
 
 class StandInScene:
-    """Minimal stand-in for graflow.schemas.Scene (title + to_json)."""
+    """Minimal stand-in for graflow.schemas.Scene (title, numerics.h_min, to_json)."""
 
     title = "synthetic test scene"
+    # thicknesses are uniform in [0, 0.2): a quarter of the cells hold a layer "thinner than
+    # h_min", whose fraction is written as missing
+    numerics = SimpleNamespace(h_min=0.05)
 
     def to_json(self) -> str:
         return json.dumps({"title": self.title, "end_time": 1.0})
+
+
+H_MIN = StandInScene.numerics.h_min
 
 
 def _random_field(rng, name: str, shape: tuple[int, int]) -> np.ndarray:
@@ -152,7 +165,15 @@ def test_gauge_dataset_is_a_timeseries_dsg():
     for name in r.gauge_fields:
         assert g[name].dims == ("station", "gauge_time")
         assert g[name].attrs == VARIABLES[name].cf_attrs()
-        np.testing.assert_array_equal(g[name], r.gauge_fields[name])
+        np.testing.assert_array_equal(g[name], _written(r.gauge_fields, name))
+
+
+def _written(fields, name):
+    """A raw field as written: missing where its layer is not thicker than h_min."""
+    thickness = VARIABLES[name].missing_where_thin
+    if not thickness:
+        return fields[name]
+    return np.where(fields[thickness] > H_MIN, fields[name], np.nan)
 
 
 def test_no_gauges_gives_none():
@@ -200,7 +221,7 @@ def test_mixture_run_dataset_has_every_field_with_table_attrs():
     for name in r.fields:
         assert main[name].attrs == VARIABLES[name].cf_attrs(), name
         assert main[name].dtype == np.dtype(VARIABLES[name].dtype), name
-        np.testing.assert_array_equal(main[name], r.fields[name])
+        np.testing.assert_array_equal(main[name], _written(r.fields, name))
         assert g[name].dims == ("station", "gauge_time") and g[name].dtype == main[name].dtype
     regime = main["flow_regime"]
     assert regime.dtype == np.int8 and "units" not in regime.attrs
@@ -236,3 +257,46 @@ def test_flow_regime_values_must_be_flag_values():
     r.gauge_fields["flow_regime"] = np.full(r.gauge_fields["flow_regime"].shape, -1.5)
     with pytest.raises(ValueError, match="gauge_fields.*flow_regime"):
         gauge_dataset(r)
+
+
+FRACTIONS = {"mixture_layer_solid_volume_fraction": "mixture_layer_thickness",
+             "grain_layer_solid_volume_fraction": "grain_layer_thickness",
+             "fluid_layer_fluid_volume_fraction": "fluid_layer_thickness"}
+
+
+def test_every_fraction_variable_is_missing_where_its_layer_is_absent():
+    # the table marks each volume fraction with its layer's thickness, and nothing else
+    marked = {n: s.missing_where_thin for n, s in VARIABLES.items() if s.missing_where_thin}
+    assert marked == FRACTIONS
+    assert all(n in FRACTIONS for n in VARIABLES if "fraction" in n)
+
+
+@pytest.mark.parametrize("gauges", [False, True])
+def test_fractions_of_layers_not_thicker_than_h_min_are_nan(gauges):
+    r = mixture_result()
+    main, g = to_datasets(r)
+    ds, raw = (g, r.gauge_fields) if gauges else (main, r.fields)
+    for name, thickness in FRACTIONS.items():
+        absent = raw[thickness] <= H_MIN
+        assert 0 < absent.sum() < absent.size  # both kinds of cells are in the test
+        values = ds[name].values
+        assert np.isnan(values[absent]).all(), name
+        np.testing.assert_array_equal(values[~absent], raw[name][~absent])
+    # the mixture's phase volumes stay defined everywhere, films included
+    hm, phi = raw["mixture_layer_thickness"], raw["mixture_layer_solid_volume_fraction"]
+    np.testing.assert_array_equal(ds["mixture_layer_grain_equivalent_thickness"], hm * phi)
+    np.testing.assert_array_equal(ds["mixture_layer_fluid_equivalent_thickness"],
+                                  hm * (1 - phi))
+
+
+def test_output_fields_keeps_the_raw_arrays_and_fraction_without_thickness():
+    r = mixture_result(gauges=False)
+    before = {n: a.copy() for n, a in r.fields.items()}
+    out = output_fields(r.fields, H_MIN)
+    for n, a in before.items():
+        np.testing.assert_array_equal(r.fields[n], a)  # not modified in place
+    # a fraction whose layer thickness is not given is kept as it is
+    alone = {"grain_layer_solid_volume_fraction": before["grain_layer_solid_volume_fraction"]}
+    np.testing.assert_array_equal(output_fields(alone, H_MIN)[
+        "grain_layer_solid_volume_fraction"], alone["grain_layer_solid_volume_fraction"])
+    assert np.isnan(out["grain_layer_solid_volume_fraction"]).any()

@@ -15,8 +15,10 @@ import xarray as xr
 
 from graflow.io import gauge_dataset, open_run, to_dataset, to_datasets, write_netcdf
 from graflow.io import netcdf as ncmod
-from graflow.variables import VARIABLES
+from graflow.variables import FILL_VALUE, VARIABLES
 from test_cf import (  # same directory (pytest's rootdir-relative import)
+    FRACTIONS,
+    H_MIN,
     MIXTURE_DIAGNOSTICS,
     mixture_result,
     synthetic_result,
@@ -85,7 +87,10 @@ def test_every_variable_has_the_table_attrs_and_encoding(written):
                     assert var.standard_name == spec.standard_name
                 else:
                     assert "standard_name" not in var.ncattrs(), name
-                assert "_FillValue" not in var.ncattrs(), name
+                if spec.missing_where_thin:  # the fractions of absent layers
+                    assert var._FillValue == FILL_VALUE, name
+                else:
+                    assert "_FillValue" not in var.ncattrs(), name
                 if spec.dtype == "str":
                     assert var.dtype == str, name
                 else:
@@ -211,3 +216,55 @@ def test_written_file_has_the_usual_permissions(written):
     mask = os.umask(0o022)
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_fractions_of_absent_layers_are_the_fill_value_on_disk(written):
+    path, main, gauges = written
+    with netCDF4.Dataset(path) as nc:
+        for grp, ds in ((nc, main), (nc.groups["gauges"], gauges)):
+            for name, thickness in FRACTIONS.items():
+                if name not in grp.variables:
+                    continue
+                var = grp.variables[name]
+                var.set_auto_mask(False)
+                raw = var[:]
+                absent = ds[thickness].values <= H_MIN
+                assert absent.any(), name
+                assert (raw[absent] == FILL_VALUE).all(), name
+                assert (raw[~absent] != FILL_VALUE).all() and (raw[~absent] <= 1.0).all(), name
+    main2, gauges2 = open_run(path)  # and NaN again when read
+    for name in FRACTIONS:
+        if name in main:
+            np.testing.assert_array_equal(np.isnan(main2[name]), np.isnan(main[name]))
+
+
+def test_a_solver_run_writes_no_fraction_for_films(tmp_path):
+    # a saturated column collapse: its spreading front leaves mixture films thinner than
+    # h_min, whose fraction used to be written (the issue saw 0.90 there)
+    import graflow
+    from graflow.schemas import parse_scene
+
+    scene = parse_scene({
+        "domain": {"length": 0.4, "cells": 80, "left": "wall", "right": "wall"},
+        "fluid": {"density": 1000.0, "viscosity": 1e-3, "manning_n": 0.0},
+        "grains": {"diameter": 1e-3, "density": 2650.0, "volume_fraction": 0.6,
+                   "rheology": {"kind": "mu_i", "mu1": 0.595, "mu2": 0.895}},
+        "initial": {"mixture_layer": {
+            "thickness": {"shapes": [{"kind": "box", "start": 0.0, "end": 0.1,
+                                      "value": 0.06}]},
+            "solid_volume_fraction": {"background": 0.6}}},
+        "numerics": {"end_time": 0.2, "output_interval": 0.1, "h_min": 1e-3}})
+    ds = graflow.simulate(scene)
+    h_min = scene.numerics.h_min
+    hm = ds["mixture_layer_thickness"].values
+    phi = ds["mixture_layer_solid_volume_fraction"].values
+    assert ((hm > 0) & (hm <= h_min)).any()  # there are films
+    assert np.isnan(phi[hm <= h_min]).all() and np.isfinite(phi[hm > h_min]).all()
+    # the phase volumes, films included, still sum to what the run holds
+    # (a dense column dilates: grains also leave the mixture for a pure-grain layer)
+    grains = (ds["mixture_layer_grain_equivalent_thickness"]
+              + 0.6 * ds["grain_layer_thickness"]).sum("x").values
+    assert np.abs(grains / grains[0] - 1).max() < 1e-12  # walls: conserved to round-off
+    path = write_netcdf(tmp_path / "run.nc", ds)
+    report = _cchecker(path)
+    assert report["high_count"] == 0, _failures(report["high_priorities"])
