@@ -50,6 +50,15 @@ def needs_two_phase(scene) -> bool:
         init.grain_layer is not None and init.fluid_layer is not None)
 
 
+def integrator(scene) -> str:
+    """The time integrator a scene runs with: ``numerics.time_integrator``, where 'auto' is
+    'ssp_rk3' on the two-phase path and 'ssp_rk2' on the single-medium paths."""
+    name = scene.numerics.time_integrator
+    if name == "auto":
+        return "ssp_rk3" if needs_two_phase(scene) else "ssp_rk2"
+    return name
+
+
 def grain_law(scene) -> tuple[int, tuple[float, ...]]:
     """Friction law code and parameters of the pure grains (Coulomb or μ(I))."""
     grains = scene.grains
@@ -135,7 +144,7 @@ def run(scene, progress: ProgressCallback | None = None,
                 grid.wall_offset_left, grid.wall_offset_right, grid.r_e, grid.inv_r_c,
                 grid.hoop, grid.u_wall, grid.left, grid.right, grid.dx, num.limiter_theta,
                 num.courant, num.h_min, num.gravity, path.law, *path.params,
-                path.static_faces, stepper.STAGES[num.time_integrator],
+                path.static_faces, stepper.STAGES[integrator(scene)],
                 num.max_step_halvings, t, float(t_out), min(chunk, num.max_steps - steps),
                 gauges.idx, gauges.wgt, gauges.times, gauges.next, gauges.h, gauges.u,
                 *gauges.scratch, bad)

@@ -105,7 +105,7 @@ def stack_fields(U: np.ndarray, h_min: float, phi_g: float) -> dict[str, np.ndar
 
 def run_two_phase(scene, progress=None, progress_interval: float = 0.25) -> RunResult:
     """Run a two-phase scene (see :func:`graflow.solver.run`)."""
-    from graflow.solver import _Gauges
+    from graflow.solver import _Gauges, integrator
 
     wall0 = _time.perf_counter()
     grid = Grid1D.from_scene(scene)
@@ -131,7 +131,7 @@ def run_two_phase(scene, progress=None, progress_interval: float = 0.25) -> RunR
                 U, w["U1"], w["U2"], w["UL"], w["UR"], w["H"], w["R"], w["speed"], w["sc"],
                 w["kf"], w["e"], grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, geo,
                 grid.wall_offset_left, grid.wall_offset_right, grid.left, grid.right,
-                grid.dx, num.limiter_theta, num.courant, p, stepper.STAGES[num.time_integrator],
+                grid.dx, num.limiter_theta, num.courant, p, stepper.STAGES[integrator(scene)],
                 num.max_step_halvings, t, float(t_out),
                 min(chunk, num.max_steps - steps), gauges.idx, gauges.wgt, gauges.times,
                 gauges.next, g_out, gs0, gs1, bad)

@@ -35,12 +35,16 @@ REFERENCE_COURANT = 0.0125
 DIAMETERS = (1e-4, 5e-4, 2.5e-3, 8e-3)
 
 
-def column(packing: str, diameter: float, cells: int = 140, end_time: float = 0.5) -> dict:
+def column(packing: str, diameter: float, cells: int = 140, end_time: float = 0.5,
+           viscosity: float | None = None) -> dict:
     """The saturated column of experiments/scenes (dense φ^s0 = 0.6 or loose 0.55) with grains
-    of ``diameter`` [m], ``cells`` cells, output every 0.05 s to ``end_time``."""
+    of ``diameter`` [m], ``cells`` cells, output every 0.05 s to ``end_time``; ``viscosity``
+    [Pa s] replaces the scene's 0.02 (1e-3: water)."""
     data = yaml.safe_load((ROOT / "experiments" / "scenes"
                            / f"saturated_column_{packing}.yaml").read_text())
     data["grains"]["diameter"] = diameter
+    if viscosity is not None:
+        data["fluid"]["viscosity"] = viscosity
     data["domain"]["cells"] = cells
     data["numerics"].update(end_time=end_time, output_interval=0.05)
     data.pop("gauges", None)
@@ -105,12 +109,20 @@ def main() -> None:
     ap.add_argument("--grid", action="store_true", help="also N … 8N against 16N")
     ap.add_argument("--cells", type=int, default=140)
     ap.add_argument("--end-time", type=float, default=0.5)
+    ap.add_argument("--integrator", default=None,
+                    help="numerics.time_integrator of every run (default: the scene's)")
     ap.add_argument("--out", default=str(ROOT / "workflows" / "results" / "dt_convergence.json"))
     args = ap.parse_args()
     scenes = {f"column_{packing}_d{d * 1e3:g}mm": column(packing, d, args.cells, args.end_time)
               for packing in ("dense", "loose") for d in DIAMETERS}
+    scenes.update({f"column_{packing}_d{d * 1e3:g}mm_water":
+                   column(packing, d, args.cells, args.end_time, viscosity=1e-3)
+                   for packing in ("dense", "loose") for d in DIAMETERS})
     if not args.columns_only:
         scenes.update(case_scenes(args.cases))
+    if args.integrator:
+        for data in scenes.values():
+            data["numerics"]["time_integrator"] = args.integrator
     results = {}
     for name, data in scenes.items():
         results[name] = study(data, grid=args.grid)

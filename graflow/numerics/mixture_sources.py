@@ -393,7 +393,8 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
                                         p[P.K3] * (phi - p[P.PHI_C]), p[P.K3], p[P.K2] * q,
                                         q, phi, p[P.PHI_C], p[P.PHI_LO], mu1,
                                         mu1 if coulomb else p[P.MIX_P1],
-                                        p[P.MIX_P2], 0.0 if coulomb else 1.0)
+                                        p[P.MIX_P2], 0.0 if coulomb else 1.0, p[P.PHI_MAX],
+                                        3.0 / h_sh, dt)
                 us = math.copysign(v, u_rel) + u_wall
             elif coulomb:
                 us = coulomb_velocity(u_star - u_wall, dt, load_m, p[P.MIX_P0]) + u_wall

@@ -114,26 +114,44 @@ def relaxation_slope(tan_psi, phi0, phi_star, k3):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _pressure_of_speed(v, load, e1, a, k3, k2q, phi_s, phi_c, phi_lo):
-    """p_c(v) and dp_c/dv of :func:`contact_pressure` as functions of the grain speed v
-    (E = e1 v, K2 η γ̇ = k2q v): the branch of Eq. 73 with φ^eq above φ_lo, else φ_lo."""
+    """p_c(v), dp_c/dv and tanψ(v) of :func:`contact_pressure` as functions of the grain
+    speed v (E = e1 v, K2 η γ̇ = k2q v): the branch of Eq. 73 with φ^eq above φ_lo, else
+    φ_lo."""
     b = load + e1 * a * v
     c = e1 * k3 * k2q * v * v
     root = math.sqrt(b * b + 4.0 * c)
     x = 0.5 * (b + root) if b >= 0.0 else 2.0 * c / (root - b)
     if x > 0.0 and phi_c - k2q * v / x >= phi_lo:
         dx = (e1 * a * x + 2.0 * e1 * k3 * k2q * v) / root if root > 0.0 else 0.0
+        tan_psi = a + k3 * k2q * v / x
     else:
-        t = k3 * (phi_s - phi_lo)
-        x = load + e1 * v * t
-        dx = e1 * t
+        tan_psi = k3 * (phi_s - phi_lo)
+        x = load + e1 * v * tan_psi
+        dx = e1 * tan_psi
     if x <= 0.0:
-        return 0.0, 0.0
-    return x, dx
+        return 0.0, 0.0, tan_psi
+    return x, dx, tan_psi
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _relaxed_at_speed(v, load, e1, k3, k2q, phi0, phi_c, phi_lo, phi_max, shear_per_v, dt):
+    """φ^s after the dilatancy relaxation over dt at the grain speed v
+    (:func:`relaxed_volume_fraction` with φ* and the secant slope of that speed)."""
+    if dt <= 0.0 or v <= 0.0:
+        return phi0
+    _, _, tp = _pressure_of_speed(v, load, e1, k3 * (phi0 - phi_c), k3, k2q, phi0, phi_c,
+                                  phi_lo)
+    if load > 0.0:
+        phi_star = min(max(phi_c - k2q * v / load, phi_lo), phi_c)
+    else:
+        phi_star = phi_lo
+    rate = shear_per_v * v * relaxation_slope(tp, phi0, phi_star, k3)
+    return min(relaxed_volume_fraction(phi0, phi_star, rate, dt), phi_max)
 
 
 @njit(cache=True, error_model="numpy")
 def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, mu2, i0,
-                        rate_terms):
+                        rate_terms, phi_max=1.0, shear_per_v=0.0, relax_dt=0.0):
     """Speed v ≥ 0 after the μ(Iv) basal friction (Eq. 86) with the contact pressure taken at
     the new speed (backward Euler in the pore-pressure feedback of Eqs. 73, 80):
     v + a_dt F(v) = w, F(v) = μ(Iv) p_c(v) = μ1 p_c + (μ2 − μ1) p_c Iv/(I0 + Iv) + q v
@@ -146,7 +164,12 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
     while w ≤ a_dt μ1 p_c(0). Otherwise the root in (0, w] is found in s = √v (smooth where
     the √Iv term is not) by Newton safeguarded by bisection, to |Δs| ≤ 1e-10 s; where F
     falls with v (loose mixtures, liquefaction) the root found is one of the roots.
-    ``rate_terms`` 0 drops the q v and √Iv terms (Coulomb friction μ1 = μ2 = tanδ)."""
+    ``rate_terms`` 0 drops the q v and √Iv terms (Coulomb friction μ1 = μ2 = tanδ).
+    With ``relax_dt`` > 0 the pressure is that of the mixture after its dilatancy relaxation
+    over ``relax_dt`` at the new speed (:func:`_relaxed_at_speed`, γ̇ = ``shear_per_v`` v):
+    friction and dilatancy as one backward-Euler step in the speed (E and the load are kept
+    at the current state); the derivative leaves out dφ/dv, so bisection guards the
+    Newton steps."""
     x0 = max(load, 0.0)
     if w <= a_dt * mu1 * x0:
         return 0.0
@@ -155,7 +178,10 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
     s = hi
     for _ in range(60):
         v = s * s
-        x, dx = _pressure_of_speed(v, load, e1, a, k3, k2q, phi_s, phi_c, phi_lo)
+        phi = _relaxed_at_speed(v, load, e1, k3, k2q, phi_s, phi_c, phi_lo, phi_max,
+                                shear_per_v, relax_dt)
+        x, dx, _ = _pressure_of_speed(v, load, e1, k3 * (phi - phi_c), k3, k2q, phi, phi_c,
+                                      phi_lo)
         den = i0 * x + q * v
         t2 = x * q * v / den if den > 0.0 else 0.0
         dt2 = q * (q * dx * v * v + i0 * x * x) / (den * den) if den > 0.0 else 0.0

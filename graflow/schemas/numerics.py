@@ -53,10 +53,13 @@ class Numerics(SchemaModel):
         description="explicit output times, in s, sorted, within [0, end_time] (exclusive with output_interval)",
         units="s",
     )
-    time_integrator: Literal["ssp_rk2", "ssp_rk3", "forward_euler"] = quantity(
-        "ssp_rk2",
+    time_integrator: Literal["auto", "ssp_rk2", "ssp_rk3", "forward_euler"] = quantity(
+        "auto",
         description="time integrator: 'ssp_rk2' (Heun / SSP Runge–Kutta 2), 'ssp_rk3' (Shu–Osher "
-        "SSP Runge–Kutta 3) or 'forward_euler' (first order)",
+        "SSP Runge–Kutta 3), 'forward_euler' (first order) or 'auto' (the default: 'ssp_rk3' on "
+        "the two-phase path, whose stiff sources split around its stages converge with 2–6 times "
+        "smaller Δt errors than with 'ssp_rk2' (docs/two-phase.md, Section 6); 'ssp_rk2' on the "
+        "single-medium paths)",
         units=NO_UNITS,
     )
     max_step_halvings: int = quantity(

@@ -134,7 +134,9 @@ def test_dense_layer_dilates_and_loose_layer_compacts():
     assert dense["pe"][1] < 0 and dense["hg"][-1] > 1e-3 and dense["hpf"].max() == 0
     assert dense["phi"][-1] < 0.62
     # loose: positive excess pore pressure at first, accelerates at once, expels water
-    assert loose["pe"][1] > 0 and loose["hpf"][-1] > 1e-3 and loose["hg"].max() == 0
+    # (no grain layer: at most round-off, 6e-18 m, where the compacted layer's φ* drifts
+    # with its speed and the relaxation meets it)
+    assert loose["pe"][1] > 0 and loose["hpf"][-1] > 1e-3 and loose["hg"].max() < 1e-15
     assert loose["phi"][1] > 0.55
     assert loose["us"][1] > 2 * dense["us"][1]
 
