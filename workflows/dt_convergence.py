@@ -89,12 +89,13 @@ def study(data: dict, grid: bool = False) -> dict:
 
 def case_scenes(names: list[str]) -> dict[str, dict]:
     from experiments import REGISTRY
+    from graflow.solver import needs_two_phase
 
     out = {}
     for name in names:
-        case = REGISTRY[name]
+        case = REGISTRY[name]()
         for run_name, scene in case.runs().items():
-            if scene.mixture is not None and (scene.fluid is not None):
+            if needs_two_phase(scene):
                 out[f"{name}/{run_name}"] = scene.model_dump(mode="json")
     return out
 
