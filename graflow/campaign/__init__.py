@@ -38,6 +38,7 @@ from graflow.campaign.metrics import (
     COLUMNS,
     comparison_rows,
     conservation_rows,
+    pore_pressure_rows,
     phase_volumes,
     signature_rows,
     to_csv,
@@ -193,6 +194,7 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
         case_rows += comp
         for run, ds in results.items():
             case_rows += conservation_rows(b.name, run, ds)
+            case_rows += pore_pressure_rows(b.name, run, ds)
             measured = [c for r, c in data_info["curves"]
                         if r == run and getattr(c, "quantity", "") == "gauge_flow_height"]
             try:

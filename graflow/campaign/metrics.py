@@ -238,6 +238,36 @@ def conservation_rows(case_name: str, run: str, ds: xr.Dataset) -> list[dict]:
     return rows
 
 
+def pore_pressure_rows(case_name: str, run: str, ds: xr.Dataset) -> list[dict]:
+    """The largest excess pore pressure relative to the buoyant overburden at the bed, over
+    every output time and every cell with a mixture (issue 11): the overburden is
+    p_c + p_e = P0 + p_extra (the mixture's buoyant weight, an upper grain layer's weight and
+    the curvature load; docs/two-phase.md, Section 3.3). ``excess``: p_e/overburden ≤ 1 by
+    construction (at most liquefied); ``suction``: −p_e/overburden, unbounded (the Darcy
+    suction of a dilating skeleton); above 1 the suction more than doubles the contacts' load."""
+    pc = _field(ds, "basal_particle_pressure")
+    pe = _field(ds, "basal_excess_pore_pressure")
+    if pc is None or pe is None:
+        return []
+    load = pc + pe
+    present = load > 0.0
+    rows = []
+    for name, sign, note in (("excess_pore_pressure_ratio", 1.0, "≤ 1: at most liquefied"),
+                             ("suction_ratio", -1.0,
+                              "> 1: the suction of dilation more than doubles the bed load")):
+        ratio = np.where(present, sign * pe / np.where(present, load, 1.0), 0.0)
+        if not present.any():
+            rows.append(row(case_name, run, "pore_pressure", name, "n/a", detail="no mixture"))
+            continue
+        k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+        value = float(max(ratio[k, j], 0.0))
+        where = (f"t = {float(ds['time'].values[k]) if 'time' in ds else k:.4g}, "
+                 f"x = {float(ds['x'].values[j]):.4g} m")
+        rows.append(row(case_name, run, "pore_pressure", name, "ok", value=value, units="1",
+                        detail=f"largest at {where}; {note}"))
+    return rows
+
+
 # --- CSV ------------------------------------------------------------------------------------
 
 def _cell(value: Any) -> str:

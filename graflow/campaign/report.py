@@ -97,6 +97,17 @@ def case_section(entry: dict, rows: list[dict], out_dir: Path, data_dir: Path) -
             cells.append("—" if r is None or r["value"] is None
                          else f"{r['value']:.3e}")
         lines.append(f"| {run} | {cells[0]} | {cells[1]} |")
+    pore = [r for r in mine if r["kind"] == "pore_pressure" and r["value"] is not None]
+    if pore:
+        lines += ["", "### Pore pressure at the bed", "",
+                  "Largest excess pore pressure p_e relative to the buoyant overburden "
+                  "p_c + p_e over every output time and mixture cell: `excess` is at most 1 "
+                  "(the bed contacts at most liquefied); `suction` above 1 means the Darcy "
+                  "suction of a dilating mixture more than doubles the load on the bed "
+                  "contacts (docs/two-phase.md, Section 3.3).", "",
+                  "| run | metric | value | where |", "|---|---|---:|---|"]
+        lines += [f"| {r['run']} | {r['metric']} | {r['value']:.3g} | {_cell(r['detail'])} |"
+                  for r in pore]
 
     lines += ["", "### Plots", ""]
     for run, paths in entry["plots"].items():

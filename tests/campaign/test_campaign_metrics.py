@@ -130,3 +130,22 @@ def test_git_state_never_fails(tmp_path, monkeypatch):
 def test_canonical_json():
     text = canonical_json({"b": [1, (2, 3)], "a": float("nan"), "c": np.float64(0.5)})
     assert text == '{\n  "a": null,\n  "b": [\n    1,\n    [\n      2,\n      3\n    ]\n  ],\n  "c": 0.5\n}\n'
+
+
+def test_pore_pressure_rows_give_the_largest_ratios_to_the_overburden():
+    import numpy as np
+    import xarray as xr
+
+    from graflow.campaign.metrics import pore_pressure_rows
+
+    # overburden p_c + p_e: 100 Pa everywhere it is held; p_e = +40 (excess) at one cell,
+    # −250 (suction: p_c = 350) at another, no mixture (0, 0) elsewhere
+    pc = np.array([[0.0, 60.0, 350.0, 100.0]])
+    pe = np.array([[0.0, 40.0, -250.0, 0.0]])
+    ds = xr.Dataset({"basal_particle_pressure": (("time", "x"), pc),
+                     "basal_excess_pore_pressure": (("time", "x"), pe)},
+                    coords={"time": [0.5], "x": [0.0, 0.1, 0.2, 0.3]})
+    rows = {r["metric"]: r for r in pore_pressure_rows("c", "r", ds)}
+    assert rows["excess_pore_pressure_ratio"]["value"] == 0.4
+    assert rows["suction_ratio"]["value"] == 2.5
+    assert "x = 0.2 m" in rows["suction_ratio"]["detail"]
