@@ -28,7 +28,7 @@ import numpy as np
 from pydantic import Field
 
 from experiments.base import ExperimentCase, Measurement, Signature, register
-from experiments.common import REGIMES, fmt, front
+from experiments.common import MOST, REGIMES, fmt, front, share, water_ahead
 
 L0, H0, FLUME = 0.04, 0.06, 0.7
 RHO_S = 2650.0  # Table 2 (the text of Section 4.1: 2626)
@@ -85,21 +85,24 @@ class Ceccato2020(ExperimentCase):
         hm = ds["mixture_layer_thickness"].values
         hf = ds["fluid_layer_thickness"].values
         over_mixture = (hg > 1e-4) & (hm > 1e-4)
-        leads = 0
-        for k in range(len(ds["time"])):
-            solid = np.where(hg[k] + hm[k] > 1e-3)[0]
-            if solid.size and (hf[k][solid[-1] + 1:] > 1e-5).any():
-                leads += 1
         regime = ds["flow_regime"].values
+        later = range(1, len(ds["time"]))  # every output time after the release
+        layered = [bool(over_mixture[k].any()) for k in later]
+        leads = [water_ahead(ds, k) for k in later]
         return [
             Signature("pure_grain_layer_over_mixture",
-                      "a pure-grain layer forms over the mixture (Fig. 4)",
-                      bool(over_mixture.any()),
-                      f"max pure-grain thickness over mixture {fmt(hg[over_mixture].max() if over_mixture.any() else 0.0)} m; "
-                      f"{int((regime == REGIMES['under_saturated']).sum())} under-saturated cell-times"),
+                      "a pure-grain layer forms over the mixture during the flow (Fig. 4)",
+                      bool(share(layered) > MOST),
+                      f"pure grains over the mixture at {sum(layered)} of {len(layered)} output "
+                      f"times; max thickness "
+                      f"{fmt(hg[over_mixture].max() if over_mixture.any() else 0.0)} m; "
+                      f"{int((regime == REGIMES['under_saturated']).sum())} under-saturated "
+                      "cell-times"),
             Signature("thin_water_outflow_leads_the_front",
-                      "a thin pure-water outflow leads the front (Fig. 4c)",
-                      bool(leads > 0),
-                      f"free water ahead of the grain front at {leads} of {len(ds['time'])} "
-                      f"output times; grain front at the end {fmt(front(ds)[-1])} m"),
+                      "a thin pure-water outflow leads the front (Fig. 4; at the deposit, "
+                      "Fig. 4c)",
+                      bool(share(leads) > MOST and leads[-1]),
+                      f"free water ahead of the grain front at {sum(leads)} of {len(leads)} "
+                      f"output times, at the last: {leads[-1]}; grain front at the end "
+                      f"{fmt(front(ds)[-1])} m"),
         ]

@@ -36,6 +36,29 @@ def front_regimes(ds, cells=1, threshold=1e-3):
 
 GRAINY = (REGIMES["pure_grains"], REGIMES["under_saturated"])
 
+#: share of the output times a signature that the paper states "during the flow" must hold at
+#: ("most": more than half), rather than at any single one
+MOST = 0.5
+
+
+def share(flags) -> float:
+    """Fraction of True among ``flags`` (0 for none)."""
+    flags = np.asarray(list(flags), dtype=bool)
+    return float(flags.mean()) if flags.size else 0.0
+
+
+def nearest_time(ds, t):
+    """Index of the output time nearest ``t`` [s]."""
+    return int(np.argmin(np.abs(np.asarray(ds["time"].values, dtype=float) - t)))
+
+
+def water_ahead(ds, k, threshold=1e-5):
+    """Whether free water (> ``threshold``) lies beyond the grain front at output time k."""
+    hg, hm = ds["grain_layer_thickness"].values[k], ds["mixture_layer_thickness"].values[k]
+    hf = ds["fluid_layer_thickness"].values[k]
+    solid = np.where(hg + hm > 1e-3)[0]
+    return bool(solid.size and (hf[solid[-1] + 1:] > threshold).any())
+
 
 def volumes(ds, phi_g, axisymmetric=False):
     """Grain and fluid volume at every output time: per unit width [m²] in a plane flow,

@@ -32,7 +32,7 @@ import numpy as np
 from pydantic import Field
 
 from experiments.base import ALIASES, ExperimentCase, Measurement, Signature, register
-from experiments.common import GRAINY, fmt, front, front_regimes
+from experiments.common import GRAINY, MOST, fmt, front, front_regimes, share, water_ahead
 
 L0, H0, H_WET = 0.13, 0.16, 0.08
 FINE, COARSE = 0.84e-3, 6.02e-3  # bead diameters [m] (Section 4.2)
@@ -133,7 +133,7 @@ class HeImmersedFine(_HeImmersed):
         fine, coarse = results["immersed"], results["coarse_reference"]
         k = min(len(fine["time"]), len(coarse["time"])) // 4  # early collapse
         f_fine, f_coarse = front(fine)[k], front(coarse)[k]
-        fronts = front_regimes(fine)
+        fronts = front_regimes(fine)[1:]  # every output time after the release
         grain_front = sum(1 for f in fronts if f.size and f[-1] in GRAINY)
         pe = fine["basal_excess_pore_pressure"].values
         return [
@@ -145,7 +145,7 @@ class HeImmersedFine(_HeImmersed):
             Signature("fine_pure_grain_front_over_dilating_mixture",
                       "the fine column forms a pure-grain front over a slow, dilating mixture "
                       "(negative excess pore pressure)",
-                      bool(grain_front > 0 and pe.min() < 0),
+                      bool(grain_front > MOST * len(fronts) and pe.min() < 0),
                       f"pure-grain/under-saturated front at {grain_front} of "
                       f"{len(fronts)} output times; min p_e = {fmt(pe.min())} Pa"),
         ]
@@ -165,11 +165,16 @@ class HeImmersedCoarse(_HeImmersed):
 
     def signatures(self, results):
         ds = results["immersed"]
-        hf = ds["fluid_layer_thickness"].values
+        # Fig. 6e, 6g are the later half of the collapse: free water beyond the grain front
+        # (the ambient water of the tank counts only where it lies ahead of the grains)
+        later = range(len(ds["time"]) // 2, len(ds["time"]))
+        ahead = [water_ahead(ds, k, threshold=1e-4) for k in later]
         return [Signature("water_flows_out_ahead",
-                          "water flows out of the coarse mixture at the front (Fig. 6e, 6g)",
-                          bool(hf.max() > 1e-4),
-                          f"max free-water thickness {fmt(hf.max())} m")]
+                          "water flows out of the coarse mixture at the front in the later "
+                          "collapse (Fig. 6e, 6g)",
+                          bool(share(ahead) > MOST),
+                          f"free water (> 0.1 mm) beyond the grain front at {sum(ahead)} of "
+                          f"{len(ahead)} output times of the later half")]
 
 
 ALIASES["he-2022"] = ("he-2022-dry", "he-2022-immersed-fine", "he-2022-immersed-coarse")

@@ -25,7 +25,8 @@ import numpy as np
 from pydantic import Field
 
 from experiments.base import ALIASES, ExperimentCase, Measurement, Signature, register
-from experiments.common import GRAINY, fmt, front, front_regimes
+from experiments.common import (GRAINY, MOST, REGIMES, fmt, front, front_regimes,
+                                nearest_time, share)
 from graflow.schemas import parse_scene
 
 CHUTE, RUNOUT, WIDTH, VOLUME, SLOPE = 8.23, 33.0, 2.09, 0.4, 30.0
@@ -146,30 +147,52 @@ class TaylorNoonanSaturated(_TaylorNoonan):
 
     def signatures(self, results):
         sat, dry = results["saturated"], results["dry"]
-        run_sat, run_dry = front(sat)[-1], front(dry)[-1]
-        front_cells = np.concatenate(front_regimes(sat, cells=3))
-        grainy = np.isin(front_cells, GRAINY)
-        hf = sat["fluid_layer_thickness"].values[-1]
-        deposit = np.where(sat["mixture_layer_thickness"].values[-1]
-                           + sat["grain_layer_thickness"].values[-1] > 1e-3)[0]
+        fronts_sat = front(sat)
+        run_sat, run_dry = fronts_sat[-1], front(dry)[-1]
+        # the run-out: the output times after 0 until the front is within 5 % of its final
+        # position (Fig. 10 shows the flow at 0.5–6 s)
+        moving = [k for k in range(1, len(fronts_sat))
+                  if np.isfinite(fronts_sat[k]) and fronts_sat[k] < 0.95 * run_sat]
+        front_cells = front_regimes(sat, cells=1)
+        grainy = [front_cells[k].size > 0 and front_cells[k][-1] in GRAINY for k in moving]
+        k2 = nearest_time(sat, 2.0)
+        at_2s = front_cells[k2][-1] if front_cells[k2].size else -1
+        regime = sat["flow_regime"].values[k2]
+        holding = (sat["grain_layer_thickness"].values[k2]
+                   + sat["mixture_layer_thickness"].values[k2]) > 1e-3
+        dry_top = np.isin(regime[holding], GRAINY)
+        k6 = nearest_time(sat, 6.0)
+        hf = sat["fluid_layer_thickness"].values[k6]
+        deposit = np.where(sat["mixture_layer_thickness"].values[k6]
+                           + sat["grain_layer_thickness"].values[k6] > 1e-3)[0]
         water_front = water_tail = False
         if deposit.size:
             water_front = bool((hf[deposit[-1] - 5:] > 1e-5).any())
             water_tail = bool((hf[: deposit[0] + 5] > 1e-5).any())
+        t = sat["time"].values
         return [
             Signature("saturated_runs_further",
                       "the saturated flow runs out further than the dry one (Fig. 7)",
                       bool(run_sat > run_dry),
                       f"front at {fmt(run_sat)} m (saturated) vs {fmt(run_dry)} m (dry)"),
             Signature("front_pure_grains_or_under_saturated",
-                      "the front turns to pure grains and under-saturated mixture (Fig. 10)",
-                      bool(grainy.any()),
-                      f"{int(grainy.sum())} of {front_cells.size} front cells over the "
-                      "output times are pure grains or under-saturated"),
+                      "the front is pure grains or under-saturated mixture for most of the "
+                      "run-out, and pure grains at t = 2 s (Fig. 10)",
+                      bool(share(grainy) > MOST and at_2s == REGIMES["pure_grains"]),
+                      f"front cell pure grains or under-saturated at {sum(grainy)} of "
+                      f"{len(grainy)} run-out output times; at t = {t[k2]:g} s its regime "
+                      f"is {int(at_2s)}"),
+            Signature("mainly_under_saturated_at_2s",
+                      "dilatancy makes the flow mainly under-saturated: a pure-grain layer "
+                      "over the mixture (Fig. 10 at t = 2 s, Fig. 8b)",
+                      bool(share(dry_top) > MOST),
+                      f"{int(dry_top.sum())} of {int(holding.sum())} cells holding grains at "
+                      f"t = {t[k2]:g} s are under-saturated or pure grains"),
             Signature("water_leaves_front_and_tail",
                       "water leaves the deposit at its front and its tail (Fig. 10, t = 6 s)",
                       bool(water_front and water_tail),
-                      f"free water at the front: {water_front}, at the tail: {water_tail}"),
+                      f"at t = {t[k6]:g} s free water at the front: {water_front}, at the "
+                      f"tail: {water_tail}"),
         ]
 
 
