@@ -259,6 +259,7 @@ _INTRO = """\
   the solver fields sampled at the stations with dims (`station`, `gauge_time`);
 * global attributes: `Conventions`, `title`, `source`, `history`, `references`,
   `graflow_version`, `graflow_scene` (the full scene as JSON), `graflow_paths`,
+  `graflow_time_integrator` (the integrator used: `auto` resolved by path),
   `graflow_status` (`completed` or `failed`), `graflow_steps`, `graflow_wall_time_s`
   and, for a failed run, `graflow_failure`.
 

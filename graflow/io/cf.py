@@ -98,6 +98,17 @@ def output_fields(fields: dict[str, np.ndarray], h_min: float) -> dict[str, np.n
     return out
 
 
+def _integrator(scene) -> str | None:
+    """The integrator the run used ('auto' resolves by path); None for a scene without
+    numerics (a synthetic result)."""
+    from graflow.solver import integrator
+
+    try:
+        return integrator(scene)
+    except AttributeError:
+        return None
+
+
 def _global_attrs(result: RunResult) -> dict[str, object]:
     scene = result.scene
     attrs: dict[str, object] = {"Conventions": CONVENTIONS, "title": str(scene.title)}
@@ -116,6 +127,8 @@ def _global_attrs(result: RunResult) -> dict[str, object]:
         "graflow_steps": int(result.steps),
         "graflow_wall_time_s": float(result.wall_time),
     }
+    if _integrator(scene) is not None:
+        attrs["graflow_time_integrator"] = _integrator(scene)
     if result.status == "failed":
         attrs["graflow_failure"] = (
             result.failure.message if result.failure is not None else "run failed"

@@ -188,3 +188,28 @@ def test_two_phase_failure_reports_the_negative_value_that_stopped_it():
     data = scene.model_dump(mode="json")
     data["numerics"]["max_step_halvings"] = 4
     assert run(type(scene).model_validate(data)).status == "completed"
+
+
+def test_auto_integrator_is_rk3_on_the_two_phase_path_and_rk2_on_one_medium():
+    from graflow.io import to_dataset
+    from graflow.solver import integrator
+
+    one = _fluid()
+    assert one.numerics.time_integrator == "auto" and integrator(one) == "ssp_rk2"
+    two = parse_scene({"domain": {"length": 1.0, "cells": 10}, "fluid": {},
+                       "grains": {"diameter": 1e-3,
+                                  "rheology": {"kind": "coulomb", "friction_angle": 30}},
+                       "initial": {"grain_layer": {"thickness": {"background": 0.1}},
+                                   "fluid_layer": {"thickness": {"background": 0.1}}},
+                       "numerics": {"end_time": 0.05}})
+    assert integrator(two) == "ssp_rk3"
+    explicit = two.model_copy(update={"numerics": two.numerics.model_copy(
+        update={"time_integrator": "ssp_rk2"})})
+    assert integrator(explicit) == "ssp_rk2"
+    # the file records the integrator used; 'auto' runs exactly as the one it resolves to
+    rk3 = two.model_copy(update={"numerics": two.numerics.model_copy(
+        update={"time_integrator": "ssp_rk3"})})
+    a, b = run(two), run(rk3)
+    assert to_dataset(a).attrs["graflow_time_integrator"] == "ssp_rk3"
+    for name in a.fields:
+        np.testing.assert_array_equal(a.fields[name], b.fields[name])
