@@ -8,15 +8,22 @@ of SSP-RK2; Δt/4 and 2Δt/3 after the second and third of SSP-RK3. For friction
 stage is a backward-Euler step, so the whole step is L-stable. Gauge stations are sampled by
 linear interpolation in space between cell centres and in time between the two states around
 each sampling instant, so sampling never changes the time steps.
+
+Rest states are exact on any bed (:mod:`graflow.numerics.well_balance`): where ζ varies the
+reconstruction limits h against the local rest profile, a fluid's shoreline cells on a slope
+are reconstructed as lakes at rest, and its fluxes are limited by the draining time step.
 """
 
 import math
 
+import numpy as np
 from numba import njit
 
-from graflow.numerics.boundary import NG, fill_ghosts
+from graflow.numerics.boundary import NG, PERIODIC, fill_ghosts
 from graflow.numerics.reconstruction import desingularised_velocity
 from graflow.numerics.single_layer import fluxes, max_speed, reconstruct
+from graflow.numerics.well_balance import (N_WB, bed_coefficients, drained_fluxes,
+                                           reconstruct_balanced)
 from graflow.physics.friction import (coulomb_velocity, manning_coefficient, manning_velocity,
                                       mu_i_velocity)
 
@@ -117,7 +124,7 @@ def occupied_range(h, h0, ng, n):
 
 @njit(cache=True, error_model="numpy")
 def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c, hoop,
-           u_wall, h_min, g, law, p0, p1, p2, p3, p4, h_out, q_out, kf, bad):
+           u_wall, h_min, g, law, p0, p1, p2, p3, p4, h_out, q_out, kf, bad, drain, Hd, Hqd):
     """One stage: U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells.
 
     L is the flux difference plus the gravity source g sinζ h (Eqs. 68, 71); F_τ the
@@ -126,8 +133,16 @@ def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r
     unrelaxed state survives the Heun average: stopped grains are at rest, steady flows are
     fixed points) and the hyperbolic part keeps SSP-RK2. Manning's k(h) is evaluated once
     per step, at the first stage's thickness (``kf``), and reused in the second. Returns a
-    failure code and writes the first offending cell into ``bad[0]``.
+    failure code and writes the first offending cell into ``bad[0]``. With ``drain`` (a
+    fluid on a slope, whose shoreline cells are reconstructed as lakes at rest) the fluxes
+    are first limited by the draining time step of the cells they leave
+    (:func:`graflow.numerics.well_balance.drained_fluxes`, into the scratch Hd, Hqd; 1, or
+    2 on a periodic domain; 0: none).
     """
+    if drain > 0:
+        drained_fluxes(h, Hh, Hq, dt, dx, drain == 2, Hd, Hqd)
+        Hh = Hd
+        Hq = Hqd
     if law == NO_FRICTION:
         return _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c,
                                     r_e, inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2,
@@ -199,8 +214,12 @@ def _gauge_values(h, q, idx, wgt, h_min, gh, gu):
 
 @njit(cache=True, error_model="numpy")
 def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
-               theta, h_min, static_faces):
-    """Ghosts, reconstruction and fluxes of the state (h, q); returns the largest face speed."""
+               theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore):
+    """Ghosts, reconstruction and fluxes of the state (h, q); returns the largest face speed.
+    On a bed whose inclination varies (``n_var`` cells ``var_idx``) or for a fluid on a
+    slope (``shore``) the reconstruction is
+    :func:`graflow.numerics.well_balance.reconstruct_balanced` (rest states exact, the
+    shorelines of a lake included), otherwise the plain one (bit for bit what it was)."""
     fill_ghosts(h, q, left, right, off_l, off_r)
     # only the cells next to a held thickness (ghosts included) have edges and faces other
     # than zero: reconstruct those cells and flux those faces (views of the cells
@@ -210,7 +229,20 @@ def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, ri
     c0, c1 = max(first - 1, 1), min(last + 2, n_tot - 1)
     if c1 > c0:
         a, b = c0 - 1, c1 + 1
-        reconstruct(h[a:b], q[a:b], theta, hl[a:b], hr[a:b], ql[a:b], qr[a:b], speed[a:b])
+        if n_var > 0 or shore:
+            reconstruct_balanced(h[a:b], q[a:b], theta, wb[:, a:b], var_idx, n_var, a,
+                                 gs_c[a:b], gc_e[a:], dx, shore, hl[a:b], hr[a:b],
+                                 ql[a:b], qr[a:b], speed[a:b])
+            if left == PERIODIC:
+                # the boundary ghosts take their images' edges (the bed coefficients of a
+                # ghost are not its image's), so that both ends see one face
+                n = n_tot - 2 * NG
+                for g, img in ((NG - 1, NG + n - 1), (NG + n, NG)):
+                    if c0 <= g < c1 and c0 <= img < c1:
+                        hl[g], hr[g], ql[g], qr[g] = hl[img], hr[img], ql[img], qr[img]
+        else:
+            reconstruct(h[a:b], q[a:b], theta, hl[a:b], hr[a:b], ql[a:b], qr[a:b],
+                        speed[a:b])
     fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed,
            max(first - 1, NG - 1), min(last + 1, n_tot - NG))
     return max_speed(speed, n_tot - 2 * NG)
@@ -220,7 +252,7 @@ def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, ri
 def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c, gc_e,
             kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, left, right, dx, theta,
             courant, h_min, g, law, p0, p1, p2, p3, p4, static_faces, t, t_end, stages,
-            max_halvings, a, dt, bad):
+            max_halvings, a, dt, bad, wb, var_idx, n_var, shore, drain, Hd, Hqd):
     """The Runge–Kutta stages of one step from (h, q), whose fluxes are in Hh, Hq.
 
     ``stages`` = 1 (forward Euler), 2 (SSP-RK2, Heun) or 3 (SSP-RK3, Shu & Osher 1988).
@@ -229,7 +261,8 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
     the same fluxes over Δt/2, at most max_halvings times; a step whose later stages are
     faster than its first is shortened to the later speed, see the module notes)."""
     code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
-                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1, kf, bad)
+                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1, kf, bad, drain, Hd,
+                  Hqd)
     halvings = 0
     while code == NEGATIVE_THICKNESS and halvings < max_halvings:
         # a Courant number above 1/2 can empty a cell beyond what it holds: the same
@@ -238,12 +271,12 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
         dt *= 0.5
         code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
                       inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
-                      kf, bad)
+                      kf, bad, drain, Hd, Hqd)
     if code != OK or stages == 1:
         bad[1] = 1
         return code, dt, 1
     a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
-                    right, theta, h_min, static_faces)
+                    right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
     retries = 0
     while (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
            and retries < 8):
@@ -253,26 +286,28 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
         a = a2
         dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
         _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
-                   theta, h_min, static_faces)
+                   theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
         code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
                       inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
-                      kf, bad)
+                      kf, bad, drain, Hd, Hqd)
         if code != OK:
             bad[1] = 1
             return code, dt, 1
         a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r,
-                        left, right, theta, h_min, static_faces)
+                        left, right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c,
+                        dx, shore)
     b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
     code = update(h1, q1, h, q, b0, b1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
-                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h2, q2, kf, bad)
+                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h2, q2, kf, bad, drain, Hd,
+                  Hqd)
     if code != OK or stages == 2:
         bad[1] = 2
         return code, dt, 2
     _fluxes_of(h2, q2, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
-               theta, h_min, static_faces)
+               theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
     code = update(h2, q2, h, q, 1.0 / 3.0, 2.0 / 3.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c,
                   r_e, inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
-                  kf, bad)
+                  kf, bad, drain, Hd, Hqd)
     bad[1] = 1
     return code, dt, 1
 
@@ -297,6 +332,17 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
     steps = 0
     code = OK
     n_g = g_times.shape[0]
+    # the bed's rest-profile coefficients (graflow.numerics.well_balance), once per call
+    wb = np.empty((N_WB, h.shape[0]))
+    var_idx = np.empty(h.shape[0], dtype=np.int64)
+    # a fluid's shorelines on a slope (not on a periodic domain, which has no rest state
+    # with a shoreline on a slope and whose ghosts would need the shoreline rule mirrored)
+    fluid = not static_faces and left != PERIODIC
+    n_var, sloped = bed_coefficients(gs_c, gc_e, dx, fluid, wb, var_idx)
+    shore = sloped and fluid
+    drain = 1 if shore else 0
+    Hd = np.empty_like(Hh)
+    Hqd = np.empty_like(Hq)
     if n_g > 0:
         fill_ghosts(h, q, left, right, off_l, off_r)
         _gauge_values(h, q, g_idx, g_wgt, h_min, gh0, gu0)
@@ -307,7 +353,7 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
             g_next += 1
     while t < t_end and steps < max_steps:
         a = _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
-                       right, theta, h_min, static_faces)
+                       right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
         dt = t_end - t
         if a > 0.0:
             dt = min(dt, courant * dx / a)
@@ -317,18 +363,19 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
                                 gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall,
                                 left, right, dx, theta, courant, h_min, g, law, p0, p1, p2,
                                 p3, p4, static_faces, t, t_end, stages, max_halvings, a, dt,
-                                bad)
+                                bad, wb, var_idx, n_var, shore, drain, Hd, Hqd)
         halvings = 0
         while code == NEGATIVE_THICKNESS and halvings < max_halvings:
             halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
             a = _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
-                           right, theta, h_min, static_faces)
+                           right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
             code, dt, out = _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
                                     gs_c, gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c,
                                     hoop, u_wall, left, right, dx, theta, courant, h_min,
                                     g, law, p0, p1, p2, p3, p4, static_faces, t, t_end,
-                                    stages, max_halvings, a, dt, bad)
+                                    stages, max_halvings, a, dt, bad, wb, var_idx, n_var,
+                                    shore, drain, Hd, Hqd)
         if code != OK:
             break
         if out == 1:

@@ -1,0 +1,175 @@
+"""Rest states on beds whose inclination varies (issue 11, part 5; docs/stability.md,
+"Well-balanced on any bed").
+
+Tolerances:
+* max |ū| < 1e-12 m s-1 and |h − h0| < 1e-12 m after ≥ 10⁴ steps: the issue's bound. The
+  scheme is exactly balanced for these states (graflow.numerics.well_balance), so what is
+  left is round-off: the face pressures ½ (E + B_f)² and the source g sinζ h agree to a few
+  ulp of g h ≈ 2 m s-2, which moves ū by ~1e-16 m s-1 per step; measured ≤ 2e-15 m s-1.
+* The shoreline: the same bound, for the same reason (the partially flooded cell's momentum
+  balance ½ g cosζ_f (2 t Δx h)/Δx = g sinζ h is exact with t = g sinζ / g cosζ_f).
+  Before this work the same states reached 6.4e-2 / 3.7e-2 m s-1 (10° slope, N = 100 / 200)
+  and 4.2e-2 / 7.8e-2 m s-1 (5° → 15° arc) within 2 s.
+"""
+
+import numpy as np
+import pytest
+
+from graflow.grid import Grid1D
+from graflow.numerics.well_balance import lake_at_rest
+from graflow.schemas import parse_scene
+from graflow.solver import run
+
+STEPS = 10_000
+TOL = 1e-12  # the issue's bound; see the module notes for why round-off stays below it
+
+BEDS = {
+    # 0° → 10° through a circular arc of radius 1.5 m centred at x = 0.5 m (arc 0.26 m long)
+    "arc": {"kind": "segments", "segments": [{"end": 0.5, "inclination": 0.0},
+                                             {"inclination": 10.0}], "arc_radius": 1.5},
+    # 0° → 10° linearly between x = 0.3 and 0.7 m (κ = −0.44 m-1 there)
+    "table": {"kind": "table", "x": [0.3, 0.7], "inclination": [0.0, 10.0]},
+}
+
+
+def _scene(cells, bed, thickness, end_time, medium="fluid", rheology=None, extra=None):
+    data = {"domain": {"origin": 0.0, "length": 1.0, "cells": cells, "left": "wall",
+                       "right": "wall"},
+            "bed": bed, "numerics": {"end_time": end_time}, "initial": {}}
+    if medium == "fluid":
+        data["fluid"] = {}
+        data["initial"]["fluid_layer"] = {"thickness": thickness}
+    else:
+        data["grains"] = {"diameter": 1e-3, "rheology": rheology}
+        data["initial"]["grain_layer"] = {"thickness": thickness}
+    for key, value in (extra or {}).items():
+        data.setdefault(key, {}).update(value)
+    return data
+
+
+def _table(x, h):
+    return {"table": {"x": [float(v) for v in x], "values": [float(v) for v in h]}}
+
+
+def _time_for_steps(cells, h_max, steps=STEPS, courant=0.4):
+    # Δt = Cr Δx / √(g h_max) at rest (g cosζ ≤ g), so this end time takes ≥ `steps` steps
+    return 1.05 * steps * courant / cells / np.sqrt(9.81 * h_max)
+
+
+def _lake(cells, bed, h_deep=0.2):
+    grid = Grid1D.from_scene(parse_scene(_scene(cells, bed, {"background": 0.1}, 1.0)))
+    h = lake_at_rest(grid, h_deep, cells - 1)
+    return grid, h
+
+
+@pytest.mark.parametrize("bed", sorted(BEDS))
+def test_lake_at_rest_over_a_varying_bed(bed, report):
+    cells = 100
+    grid, h0 = _lake(cells, BEDS[bed])
+    assert h0.min() > 0.0  # fully wet: the interior balance alone
+    r = run(parse_scene(_scene(cells, BEDS[bed], _table(grid.x, h0),
+                               _time_for_steps(cells, h0.max()))))
+    assert r.steps >= STEPS
+    u = np.abs(r.fields["fluid_layer_velocity"]).max()
+    dh = np.abs(r.fields["fluid_layer_thickness"][-1] - h0).max()
+    report(f"lake_at_rest_{bed}_max_u", float(u))
+    assert u < TOL
+    assert dh < TOL
+
+
+@pytest.mark.parametrize("bed", sorted(BEDS))
+@pytest.mark.parametrize("cells", [100, 200])
+def test_shoreline_lake_over_a_slope(bed, cells, report):
+    # the lake against the downhill wall, the uphill part dry: the shoreline lies inside a
+    # cell (a partially flooded cell) on the 10° part of the bed
+    grid, h0 = _lake(cells, BEDS[bed], h_deep=0.05)
+    wet = h0 > 0.0
+    assert 0 < wet.sum() < cells and 0.0 < h0[wet].min() < 0.5 * grid.dx * np.tan(np.radians(10))
+    r = run(parse_scene(_scene(cells, BEDS[bed], _table(grid.x, h0),
+                               _time_for_steps(cells, h0.max()))))
+    assert r.steps >= STEPS
+    u = np.abs(r.fields["fluid_layer_velocity"]).max()
+    report(f"shoreline_{bed}_N{cells}_max_u", float(u))
+    assert u < TOL
+    assert np.abs(r.fields["fluid_layer_thickness"][-1] - h0).max() < TOL
+
+
+def _heap(cells, bed, rheology, flank_deg=15.0, height=0.05, centre=0.5):
+    # a triangular heap on the curved part of the bed, dry around it
+    half = height / np.tan(np.radians(flank_deg))
+    shape = {"shapes": [{"kind": "trapezoid", "start": centre - half, "top_start": centre,
+                         "top_end": centre, "end": centre + half, "value": height}]}
+    t_end = _time_for_steps(cells, height)
+    return _scene(cells, bed, shape, t_end, medium="grains", rheology=rheology)
+
+
+@pytest.mark.parametrize("bed", sorted(BEDS))
+@pytest.mark.parametrize("rheology", [{"kind": "coulomb", "friction_angle": 30.0},
+                                      {"kind": "mu_i", "mu1": float(np.tan(np.radians(30.0))),
+                                       "mu2": 0.7}], ids=["coulomb", "mu_i"])
+def test_heap_below_its_friction_angle_over_a_varying_bed(bed, rheology):
+    # flanks of 15° on a bed of 0–10°: the steepest flank is 25° against the horizontal of
+    # the bed-following frame, below δ = 30°; the stopping rule holds every cell exactly
+    r = run(parse_scene(_heap(100, BEDS[bed], rheology)))
+    assert r.steps >= STEPS
+    assert np.abs(r.fields["grain_layer_velocity"]).max() < TOL
+    h = r.fields["grain_layer_thickness"]
+    assert np.abs(h[-1] - h[0]).max() < TOL
+
+
+def test_heap_steeper_than_its_friction_angle_slumps_over_a_varying_bed():
+    # the converse, so that the test above can fail: 40° flanks, δ = 30°
+    r = run(parse_scene(_heap(100, BEDS["arc"], {"kind": "coulomb", "friction_angle": 30.0},
+                              flank_deg=40.0)))
+    h = r.fields["grain_layer_thickness"]
+    assert h[-1].max() < 0.9 * h[0].max()
+
+
+def test_two_phase_heap_of_grains_over_a_varying_bed():
+    # the two-phase path (grains and an empty fluid layer): the grain pair has static faces
+    # and the same stopping rule, so a heap below its friction angle stays
+    data = _heap(100, BEDS["table"], {"kind": "coulomb", "friction_angle": 30.0})
+    data["fluid"] = {}
+    data["initial"]["fluid_layer"] = {"thickness": {"background": 0.0}}
+    r = run(parse_scene(data))
+    assert r.paths == ("two_phase",)
+    assert r.steps >= STEPS
+    assert np.abs(r.fields["grain_layer_velocity"]).max() < TOL
+    h = r.fields["grain_layer_thickness"]
+    assert np.abs(h[-1] - h[0]).max() < TOL
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "the two-phase reconstruction (graflow.numerics.multilayer.reconstruct_stack, not part "
+    "of this change) still limits h, not the deviation from the rest profile: the lake "
+    "keeps max|u| ≈ 7e-5 (arc) / 4e-5 m/s (table) at N = 100. Wiring it needs "
+    "well_balance.reconstruct_balanced for the fluid rows there; the gravity lines of "
+    "update_stack already give the balanced source"))
+def test_two_phase_lake_at_rest_over_a_varying_bed():
+    cells = 100
+    grid, h0 = _lake(cells, BEDS["arc"])
+    data = _scene(cells, BEDS["arc"], _table(grid.x, h0), _time_for_steps(cells, h0.max(),
+                                                                          steps=2000))
+    data["grains"] = {"diameter": 1e-3, "rheology": {"kind": "coulomb", "friction_angle": 30}}
+    data["initial"]["grain_layer"] = {"thickness": {"background": 0.0}}
+    r = run(parse_scene(data))
+    assert r.paths == ("two_phase",)
+    assert np.abs(r.fields["fluid_layer_velocity"]).max() < TOL
+
+
+def test_water_released_on_a_slope_drains_without_negative_thickness():
+    # a block of water on the 10° part with a dry uphill tail (shoreline cells and the
+    # draining time step at work) at Cr 0.5 with no step halving: positivity must come from
+    # the scheme itself; volume exact to round-off (walls)
+    bed = BEDS["arc"]
+    data = _scene(200, bed, {"shapes": [{"kind": "box", "start": 0.6, "end": 0.8,
+                                         "value": 0.05}]}, 1.0,
+                  extra={"numerics": {"courant": 0.5, "max_step_halvings": 0,
+                                      "output_interval": 0.05}})
+    data["fluid"] = {"manning_n": 0.02}
+    r = run(parse_scene(data))
+    assert r.status == "completed"
+    h = r.fields["fluid_layer_thickness"]
+    assert h.min() >= 0.0
+    vol = h.sum(axis=1)
+    assert np.abs(vol / vol[0] - 1.0).max() < 1e-12
