@@ -1,6 +1,7 @@
 """Benchmark: cell-updates per second of graflow's solver paths (single-medium and two-phase).
 
-cell-updates/s = cells × RK stages (2) × steps / wall time, compile time excluded (each
+cell-updates/s = cells × RK stages × steps / wall time (stages: 2 for SSP-RK2, 3 for SSP-RK3,
+the two-phase default of ``numerics.time_integrator: auto``), compile time excluded (each
 configuration is run once to compile and warm up, then timed as the best of ``--repeat``
 runs). Writes a JSON file (default ``workflows/results/benchmark_paths.json``).
 
@@ -32,7 +33,8 @@ import numpy as np
 from graflow.campaign.files import write_json
 from graflow._version import __version__
 from graflow.schemas import parse_scene
-from graflow.solver import run
+from graflow.numerics.stepper import STAGES
+from graflow.solver import integrator, run
 from graflow.two_phase import run_two_phase
 
 CASES = {
@@ -110,8 +112,9 @@ def measure(case: str, cells: int, steps: int, repeat: int, solver=run) -> dict:
         t0 = time.perf_counter()
         result = solver(scene)
         best = min(best, time.perf_counter() - t0)
-    updates = cells * 2 * result.steps
+    updates = cells * STAGES[integrator(scene)] * result.steps
     return {"path": result.paths[0], "case": case, "cells": cells, "steps": result.steps,
+            "time_integrator": integrator(scene),
             "wall_time_s": best, "cell_updates_per_s": updates / best}
 
 
@@ -159,7 +162,8 @@ def main() -> None:
            "numpy_version": np.__version__, "platform": platform.platform(),
            "processor": platform.processor(), "cpu_count": os.cpu_count(),
            "numba_num_threads": numba.config.NUMBA_NUM_THREADS,
-           "definition": "cells * 2 RK stages * steps / wall time, compile excluded, best of "
+           "definition": "cells * RK stages (2 for SSP-RK2, 3 for SSP-RK3) * steps / wall "
+                         "time, compile excluded, best of "
                          f"{args.repeat}", "results": rows}
     write_json(args.out, out)
     print(f"wrote {args.out}")

@@ -25,7 +25,10 @@ def _params(friction_angle):
         "fluid": {"density": 1000.0, "viscosity": 1e-3, "manning_n": 0.0},
         "grains": {"diameter": 1e-3, "density": 2650.0, "volume_fraction": 0.6,
                    "rheology": {"kind": "coulomb", "friction_angle": 30.0}},
-        "mixture": {"rheology": {"kind": "coulomb", "friction_angle": friction_angle}},
+        # without dilatancy the contact pressure is the fixed p_b these tests pass (with it,
+        # the friction takes its pressure at the new speed: tests/unit/physics/test_dilatancy.py)
+        "mixture": {"dilatancy": False,
+                    "rheology": {"kind": "coulomb", "friction_angle": friction_angle}},
         "initial": {"mixture_layer": {"thickness": {"background": 0.1},
                                       "solid_volume_fraction": {"background": 0.6}}},
         "numerics": {"end_time": 0.1}})
