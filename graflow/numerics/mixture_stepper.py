@@ -21,6 +21,7 @@ from graflow.numerics.boundary import NG
 from graflow.numerics.multilayer import (N_FX, NPAIR, ZEROED, fill_ghosts_stack, fluxes_stack,
                                         reconstruct_stack)
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
+from graflow.numerics.well_balance import N_WB, bed_coefficients
 from graflow.numerics.mixture_sources import (bed_pressure, buoyant_weight, cap_packing,
                                               dilatancy_relaxation,
                                               friction_after_basal, friction_before_basal,
@@ -267,7 +268,8 @@ def _sample(U, idx, wgt, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r):
+def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb, var_idx,
+           n_var, gs_c, dx):
     """Ghosts, reconstruction, fluxes and the face values R of h^m φ^f (ū^s − ū^f) for the
     state U; returns the largest face speed."""
     fill_ghosts_stack(U, left, right, off_l, off_r)
@@ -279,7 +281,8 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r
     first, last = _held_span_stack(U)
     zeroed = int(sc[ZEROED, 0])  # pairs whose edge, flux and velocity rows are all zero
     present = reconstruct_stack(U, theta, UL, UR, speed, zeroed, max(first - 1, 1),
-                                min(last + 2, n_tot - 1))  # speed: scratch
+                                min(last + 2, n_tot - 1), wb, var_idx, n_var, gs_c, gc_e,
+                                dx)  # speed: scratch
     fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, present, sc, zeroed,
                  max(first - 1, ng - 1), min(last + 1, ng + n))
     sc[ZEROED, 0] = (~present) & ((1 << NPAIR) - 1)  # absent now: their rows are zero
@@ -292,7 +295,7 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r
 @njit(cache=True, error_model="numpy")
 def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c, geo, off_l,
             off_r, left, right, dx, theta, courant, p, t, t_end, stages, max_halvings, a,
-            dt, bad):
+            dt, bad, wb, var_idx, n_var):
     """The Runge–Kutta stages of one step from U, whose fluxes are in H, R (as
     :func:`graflow.numerics.stepper._stages`); returns ``(code, dt, out)``, the result in U1
     when ``out`` is 1, in U2 when it is 2."""
@@ -307,7 +310,8 @@ def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c
     if code != OK or stages == 1:
         bad[1] = 1
         return code, dt, 1
-    a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r)
+    a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb,
+                var_idx, n_var, gs_c, dx)
     retries = 0
     while (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
            and retries < 8):
@@ -316,21 +320,23 @@ def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c
         # per Euler stage) would be lost; redo the step with the second stage's speed
         a = a2
         dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
-        _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r)
+        _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb,
+               var_idx, n_var, gs_c, dx)
         code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
                             theta, p, U1, kf, e, bad)
         if code != OK:
             bad[1] = 1
             return code, dt, 1
         a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l,
-                    off_r)
+                    off_r, wb, var_idx, n_var, gs_c, dx)
     b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
     code = update_stack(U1, U, b0, b1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta,
                         p, U2, kf, e, bad)
     if code != OK or stages == 2:
         bad[1] = 2
         return code, dt, 2
-    _stage(U2, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r)
+    _stage(U2, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb,
+           var_idx, n_var, gs_c, dx)
     code = update_stack(U2, U, 1.0 / 3.0, 2.0 / 3.0, dt, dx, H, UL, UR, R, gs_c, gc_c,
                         kappa_c, geo, theta, p, U1, kf, e, bad)
     bad[1] = 1
@@ -351,6 +357,11 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
     steps = 0
     code = OK
     n_g = g_times.shape[0]
+    # the bed's rest-profile coefficients (graflow.numerics.well_balance): the fluid layer
+    # is reconstructed with them where ζ varies, so that a lake at rest stays at rest
+    wb = np.empty((N_WB, U.shape[1]))
+    var_idx = np.empty(U.shape[1], dtype=np.int64)
+    n_var, _ = bed_coefficients(gs_c, gc_e, dx, False, wb, var_idx)
     if n_g > 0:
         fill_ghosts_stack(U, left, right, off_l, off_r)
         _sample(U, g_idx, g_wgt, gs0)
@@ -358,7 +369,8 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
             g_out[:, :, g_next] = gs0
             g_next += 1
     while t < t_end and steps < max_steps:
-        a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r)
+        a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r,
+                   wb, var_idx, n_var, gs_c, dx)
         dt = t_end - t
         if a > 0.0:
             dt = min(dt, courant * dx / a)
@@ -367,17 +379,17 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
         code, dt, out = _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e,
                                 kappa_c, geo, off_l, off_r, left, right, dx, theta,
                                 courant, p, t, t_end, stages, max_halvings, a, dt,
-                                bad)
+                                bad, wb, var_idx, n_var)
         halvings = 0
         while code == NEGATIVE_THICKNESS and halvings < max_halvings:
             halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
             a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l,
-                       off_r)
+                       off_r, wb, var_idx, n_var, gs_c, dx)
             code, dt, out = _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c,
                                     gc_e, kappa_c, geo, off_l, off_r, left, right, dx,
                                     theta, courant, p, t, t_end, stages, max_halvings, a, dt,
-                                bad)
+                                    bad, wb, var_idx, n_var)
         if code != OK:
             break
         src = U1 if out == 1 else U2

@@ -37,6 +37,7 @@ from numba import njit
 from graflow.numerics.boundary import NG, OUTFLOW, WALL
 from graflow.numerics.reconstruction import desingularised_velocity
 from graflow.numerics.single_layer import reconstruct
+from graflow.numerics.well_balance import reconstruct_balanced
 
 NPAIR = 4
 GRAIN, FLUID, MIX_S, MIX_F = 0, 1, 2, 3
@@ -74,7 +75,7 @@ def fill_ghosts_stack(U, left, right, off_left, off_right):
 
 
 @njit(cache=True, error_model="numpy")
-def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1):
+def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1, wb, var_idx, n_var, gs_c, gc_e, dx):
     """Minmod-limited left/right edge values of every row (Eq. 104); each pair's edge
     momentum is then clipped so that its edge velocity lies within the velocities of the
     cell and its neighbours: :func:`graflow.numerics.single_layer.reconstruct` on the pair's
@@ -103,8 +104,15 @@ def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1):
         mask |= 1 << p
         if c1 > c0:  # views of the cells c0 − 1 … c1: their inner cells are c0 … c1 − 1
             a, b = c0 - 1, c1 + 1
-            reconstruct(U[rh, a:b], U[rq, a:b], theta, UL[rh, a:b], UR[rh, a:b], UL[rq, a:b],
-                        UR[rq, a:b], u[a:b])
+            if p == FLUID and n_var > 0:
+                # where ζ varies the fluid layer's edges are those of its rest profile at
+                # rest (graflow.numerics.well_balance; grains at rest are held by friction)
+                reconstruct_balanced(U[rh, a:b], U[rq, a:b], theta, wb[:, a:b], var_idx,
+                                     n_var, a, gs_c[a:b], gc_e[a:], dx, False, UL[rh, a:b],
+                                     UR[rh, a:b], UL[rq, a:b], UR[rq, a:b], u[a:b])
+            else:
+                reconstruct(U[rh, a:b], U[rq, a:b], theta, UL[rh, a:b], UR[rh, a:b],
+                            UL[rq, a:b], UR[rq, a:b], u[a:b])
     return mask
 
 

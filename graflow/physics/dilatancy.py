@@ -205,4 +205,4 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
             s = s_new
             break
         s = s_new
-    return s * s
+    return min(s * s, w)  # s = √w squared may exceed w by an ulp

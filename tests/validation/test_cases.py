@@ -18,16 +18,29 @@ COARSE = {"taylor-noonan-2022-dry": 400, "taylor-noonan-2022-saturated": 400,
 EXPECTED = {
     "dry_deposit_at_rest": True,
     "saturated_runs_further": True,
-    "front_pure_grains_or_under_saturated": True,
-    # not reproduced: the model extrudes no free water at the tail of the saturated deposit
-    # (the paper's Fig. 10 shows "a very small amount"); reported in the case's report
+    # not reproduced as strictly as the paper states it: the front is pure grains or
+    # under-saturated while it runs down the chute (7 of 10 run-out output times at 400
+    # cells, 5 of 11 at the case's 1650), then water released by the compacting body
+    # overtakes it on the run-out pad (over-saturated front from 3 s); at t = 2 s the front
+    # cell is under-saturated at 400 cells, pure grains (as in Fig. 10) at 1650
+    "front_pure_grains_or_under_saturated": False,
+    "mainly_under_saturated_at_2s": True,
+    # not reproduced: at t = 6 s the model has free water at the deposit's front but none at
+    # its tail (the paper's Fig. 10 shows "a very small amount"); reported in the report
     "water_leaves_front_and_tail": False,
     "dry_column_comes_to_rest": True,
-    "coarse_collapses_faster": True,
+    # not reproduced at the test's 300 cells: at t = 0.25 s both fronts are at 0.474 m; at
+    # the case's 600 cells the coarse front leads by 2 mm (0.485 against 0.483 m). With
+    # friction and dilatancy solved together the fine column's suction no longer holds its
+    # early collapse back (issue 11)
+    "coarse_collapses_faster": False,
     "fine_pure_grain_front_over_dilating_mixture": True,
     "water_flows_out_ahead": True,
     "pure_grain_layer_over_mixture": True,
-    "thin_water_outflow_leads_the_front": True,
+    # not reproduced at "most" output times: free water leads the grain front in the later
+    # half of the collapse and at the deposit (Fig. 4c), 13 of 26 output times (MOST: more
+    # than half)
+    "thin_water_outflow_leads_the_front": False,
     # Webb et al. (2024), real measurements: the model's water spreads too fast (pure water:
     # 2.4 cm RMS front error) and runs ahead of the grains as free water, while in the
     # experiments it stays with them (fluid-front RMS 6–7 cm); the grain fronts are within
@@ -59,10 +72,14 @@ def test_case_runs_conserves_and_shows_its_signatures(name):
         grains, fluid = volumes(ds, phi_g, scene.domain.geometry == "axisymmetric")
         closed = scene.domain.right == "wall"
         k = len(grains) if closed else 2  # outflow end: before the flow reaches it
+        # round-off: 1e-12, or half an ulp (1.1e-16) per step of the transfers between the
+        # grain layer (stored per unit φ^g) and the mixture over long runs (the drum:
+        # 1.3e-12 after the 23 400 steps of its 400 s at 120 cells, 5.6e-17 per step)
+        tol = max(1e-12, 1.1e-16 * r.steps)
         if grains[0] > 0:
-            assert np.abs(grains[:k] / grains[0] - 1).max() < 1e-12
+            assert np.abs(grains[:k] / grains[0] - 1).max() < tol
         if fluid[0] > 0:
-            assert np.abs(fluid[:k] / fluid[0] - 1).max() < 1e-12
+            assert np.abs(fluid[:k] / fluid[0] - 1).max() < tol
     for sig in case.signatures(results):
         assert sig.name in EXPECTED, sig.name
         assert sig.passed is EXPECTED[sig.name], (sig.name, sig.detail)

@@ -139,17 +139,14 @@ def test_two_phase_heap_of_grains_over_a_varying_bed():
     assert np.abs(h[-1] - h[0]).max() < TOL
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the two-phase reconstruction (graflow.numerics.multilayer.reconstruct_stack, not part "
-    "of this change) still limits h, not the deviation from the rest profile: the lake "
-    "keeps max|u| ≈ 7e-5 (arc) / 4e-5 m/s (table) at N = 100. Wiring it needs "
-    "well_balance.reconstruct_balanced for the fluid rows there; the gravity lines of "
-    "update_stack already give the balanced source"))
-def test_two_phase_lake_at_rest_over_a_varying_bed():
+@pytest.mark.parametrize("bed", ["arc", "table"])
+def test_two_phase_lake_at_rest_over_a_varying_bed(bed):
+    # through the two-phase path the fluid layer is reconstructed with the same rest-profile
+    # edges (multilayer.reconstruct_stack); before: 6.7e-5 (arc) / 4.0e-5 m/s (table)
     cells = 100
-    grid, h0 = _lake(cells, BEDS["arc"])
-    data = _scene(cells, BEDS["arc"], _table(grid.x, h0), _time_for_steps(cells, h0.max(),
-                                                                          steps=2000))
+    grid, h0 = _lake(cells, BEDS[bed])
+    data = _scene(cells, BEDS[bed], _table(grid.x, h0), _time_for_steps(cells, h0.max(),
+                                                                        steps=2000))
     data["grains"] = {"diameter": 1e-3, "rheology": {"kind": "coulomb", "friction_angle": 30}}
     data["initial"]["grain_layer"] = {"thickness": {"background": 0.0}}
     r = run(parse_scene(data))

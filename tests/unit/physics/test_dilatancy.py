@@ -115,9 +115,13 @@ def test_friction_at_the_new_speed_solves_its_implicit_equation(w, a_dt, phi, e1
                              3.0 / h_shear, relax)
     x, _, _ = _pressure_of_speed(v, load, e1, K3 * (phi1 - PHI_C), K3, K2 * q, phi1, PHI_C,
                                  PHI_LO)
+    # μ(Iv) p_c with Iv = q v/p_c (Eq. 86), written as μ1 p + (μ2 − μ1) p q v/(I0 p + q v)
+    # + q v + (5/2) φ^c √(p q v), finite as p_c → 0
+    force = MU1 * x + (MU2 - MU1) * x * q * v / (I0 * x + q * v)
     if rate_terms:
-        force = mu_of_viscous_number(q * v / x, MU1, MU2, I0, PHI_C) * x if x > 0 else q * v
-    else:
-        force = MU1 * x + (MU2 - MU1) * x * (q * v / x) / (I0 + q * v / x) if x > 0 else 0.0
+        force += q * v + 2.5 * PHI_C * math.sqrt(x * q * v)
+        if x > 1e-6:  # the same, from the module's μ(Iv)
+            assert math.isclose(force, mu_of_viscous_number(q * v / x, MU1, MU2, I0, PHI_C) * x,
+                                rel_tol=1e-9)
     # the residual of v + a_dt F(v) = w, to the solver's tolerance (|Δs| ≤ 1e-10 s)
     assert abs(v + a_dt * force - w) <= 1e-8 * w + 1e-12
