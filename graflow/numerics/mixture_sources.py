@@ -377,9 +377,12 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
         if load > 0.0:
             h_sh = shear_thickness(hm, hg, p[P.DIAM])
             coulomb = int(p[P.MIX_LAW]) == COULOMB
+            feedback = False
             if dilatancy_active(e, p):
                 # the pore-pressure feedback: the contact pressure taken at the new speed
-                # (physics.dilatancy.coupled_mu_iv_speed; Coulomb: μ = tanδ, no rate terms)
+                # (physics.dilatancy.coupled_mu_iv_speed; Coulomb: μ = tanδ, no rate terms),
+                # where it changes the load by more than 1e-6 of it between rest and the
+                # current speed (else the fixed-load solve below is the same to 1e-6)
                 rho_s = p[P.RHO_S]
                 phi = hs / hm
                 phi_f = 1.0 - phi
@@ -387,11 +390,16 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
                       / (phi_f * phi_f * phi_f * p[P.DIAM] * p[P.DIAM]) * hm)
                 q = 3.0 * p[P.ETA] / h_sh
                 u_rel = u_star - u_wall
+                w = abs(u_rel)
+                x0 = buoyant_weight(e, gc, p) + rho_s * load - p_b
+                a_dil = p[P.K3] * (phi - p[P.PHI_C])
+                # |p_c(w) − p_c(0)| ≤ E |tanψ| with E = e1 w, |tanψ| ≤ |A| + K3 K2 q w/p_c
+                bound = e1 * w * (abs(a_dil) + p[P.K3] * p[P.K2] * q * w / max(x0, 1e-300))
+                feedback = bound > 1e-6 * x0
+            if feedback:
                 mu1 = p[P.MIX_P0]
-                v = coupled_mu_iv_speed(abs(u_rel), dt * inv_rho_s / m_tot,
-                                        buoyant_weight(e, gc, p) + rho_s * load - p_b, e1,
-                                        p[P.K3] * (phi - p[P.PHI_C]), p[P.K3], p[P.K2] * q,
-                                        q, phi, p[P.PHI_C], p[P.PHI_LO], mu1,
+                v = coupled_mu_iv_speed(w, dt * inv_rho_s / m_tot, x0, e1, a_dil, p[P.K3],
+                                        p[P.K2] * q, q, phi, p[P.PHI_C], p[P.PHI_LO], mu1,
                                         mu1 if coulomb else p[P.MIX_P1],
                                         p[P.MIX_P2], 0.0 if coulomb else 1.0, p[P.PHI_MAX],
                                         3.0 / h_sh, dt)

@@ -211,7 +211,7 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
         else:
             friction_after_basal(e, dt_f, gc, kappa_c[j], ug, uf, us, uw, share, locked,
                                  k_fluid, u_wall, p)
-            # dilatancy on the new velocity (the μ(Iv) batch holds no dilating cell)
+            # dilatancy on the new velocity (the cells of the μ(Iv) batch: below)
             dilatancy_relaxation(e, dt_f, gc, kappa_c[j], u_wall, p)
         for r in range(ROWS):
             Uout[r, j] = e[r]
@@ -227,6 +227,8 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
                                  kf[B_OUT, k] + u_wall, kf[B_UW, k], kf[B_SHARE, k],
                                  kf[B_LOCKED, k] > 0.5,
                                  kf[KF_FLUID, j] if manning else 0.0, u_wall, p)
+            # a dilating cell whose pore-pressure feedback is negligible is in the batch too
+            dilatancy_relaxation(e, dt_f, gc_c[j], kappa_c[j], u_wall, p)
             for r in range(ROWS):
                 Uout[r, j] = e[r]
     # the checks, cell by cell in order: the first failure counts (a negative Euler-stage

@@ -149,6 +149,24 @@ def _relaxed_at_speed(v, load, e1, k3, k2q, phi0, phi_c, phi_lo, phi_max, shear_
     return min(relaxed_volume_fraction(phi0, phi_star, rate, dt), phi_max)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _friction_residual(s, w, a_dt, load, e1, a, k3, k2q, q, phi, phi_c, phi_lo, mu1, dmu, i0,
+                       rate_terms):
+    """g(s) = v + a_dt F(v) − w at v = s² for a fixed φ^s, and dg/ds (closed form)."""
+    v = s * s
+    x, dx, _ = _pressure_of_speed(v, load, e1, a, k3, k2q, phi, phi_c, phi_lo)
+    den = i0 * x + q * v
+    t2 = x * q * v / den if den > 0.0 else 0.0
+    dt2 = q * (q * dx * v * v + i0 * x * x) / (den * den) if den > 0.0 else 0.0
+    qx = q * x
+    t4 = s * math.sqrt(qx)
+    dt4 = (qx + q * dx * v) / math.sqrt(qx) if qx > 0.0 else 0.0
+    g = v + a_dt * (mu1 * x + dmu * t2 + rate_terms * (q * v + 2.5 * phi_c * t4)) - w
+    dg = 2.0 * s + a_dt * (2.0 * s * (mu1 * dx + dmu * dt2 + rate_terms * q)
+                           + rate_terms * 2.5 * phi_c * dt4)
+    return g, dg
+
+
 @njit(cache=True, error_model="numpy")
 def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, mu2, i0,
                         rate_terms, phi_max=1.0, shear_per_v=0.0, relax_dt=0.0):
@@ -162,47 +180,55 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
     With E ≫ P0/|A| (fine grains, dense) p_c grows with v and the friction acts as a stiff
     viscosity; lagging p_c by a step alternates stop and surge. Grains at rest stay at rest
     while w ≤ a_dt μ1 p_c(0). Otherwise the root in (0, w] is found in s = √v (smooth where
-    the √Iv term is not) by Newton safeguarded by bisection, to |Δs| ≤ 1e-10 s; where F
-    falls with v (loose mixtures, liquefaction) the root found is one of the roots.
-    ``rate_terms`` 0 drops the q v and √Iv terms (Coulomb friction μ1 = μ2 = tanδ).
+    the √Iv term is not) by Newton safeguarded by bisection, to |Δs| ≤ 1e-10 s, from the
+    root of the fixed-load μ(Iv) quadratic at p_c(w) (an upper bound of the fixed-load root,
+    as in graflow.physics.mixture.mu_iv_velocity); where F falls with v (loose mixtures,
+    liquefaction) the root found is one of the roots. ``rate_terms`` 0 drops the q v and
+    √Iv terms (Coulomb friction μ1 = μ2 = tanδ).
     With ``relax_dt`` > 0 the pressure is that of the mixture after its dilatancy relaxation
     over ``relax_dt`` at the new speed (:func:`_relaxed_at_speed`, γ̇ = ``shear_per_v`` v):
     friction and dilatancy as one backward-Euler step in the speed (E and the load are kept
-    at the current state); the derivative leaves out dφ/dv, so bisection guards the
-    Newton steps."""
+    at the current state), solved by passes: the relaxed φ^s at the speed of the start, then
+    at the speed of the previous pass, each a Newton solve with φ^s fixed, until a pass moves
+    s by less than 1e-8 s (at most 4 passes)."""
     x0 = max(load, 0.0)
     if w <= a_dt * mu1 * x0:
         return 0.0
     dmu = mu2 - mu1
-    lo, hi = 0.0, math.sqrt(w)
-    s = hi
-    for _ in range(60):
-        v = s * s
-        phi = _relaxed_at_speed(v, load, e1, k3, k2q, phi_s, phi_c, phi_lo, phi_max,
-                                shear_per_v, relax_dt)
-        x, dx, _ = _pressure_of_speed(v, load, e1, k3 * (phi - phi_c), k3, k2q, phi, phi_c,
-                                      phi_lo)
-        den = i0 * x + q * v
-        t2 = x * q * v / den if den > 0.0 else 0.0
-        dt2 = q * (q * dx * v * v + i0 * x * x) / (den * den) if den > 0.0 else 0.0
-        qx = q * x
-        t4 = s * math.sqrt(qx)
-        dt4 = (qx + q * dx * v) / math.sqrt(qx) if qx > 0.0 else 0.0
-        g = v + a_dt * (mu1 * x + dmu * t2 + rate_terms * (q * v + 2.5 * phi_c * t4)) - w
-        if g == 0.0:
-            return v
-        if g > 0.0:
-            hi = s
-        else:
-            lo = s
-        dg = 2.0 * s + a_dt * (2.0 * s * (mu1 * dx + dmu * dt2 + rate_terms * q)
-                               + rate_terms * 2.5 * phi_c * dt4)
-        s_new = s - g / dg if dg > 0.0 else -1.0
-        newton = lo < s_new < hi
-        if not newton:
-            s_new = 0.5 * (lo + hi)
-        if abs(s_new - s) <= (1e-10 if newton else 1e-14) * s_new:
+    top = math.sqrt(w)
+    # start: the fixed-load root at the pressure of speed w
+    xw, _, _ = _pressure_of_speed(w, load, e1, a, k3, k2q, phi_s, phi_c, phi_lo)
+    r = w - a_dt * xw * mu1
+    qa = 1.0 + rate_terms * a_dt * q
+    qb = rate_terms * 2.5 * phi_c * a_dt * math.sqrt(q * xw)
+    s = 2.0 * r / (qb + math.sqrt(qb * qb + 4.0 * qa * r)) if r > 0.0 else 0.5 * top
+    s = min(max(s, 1e-3 * top), top)
+    passes = 4 if relax_dt > 0.0 else 1
+    for _ in range(passes):
+        s_pass = s
+        phi = phi_s
+        if relax_dt > 0.0:
+            phi = _relaxed_at_speed(s * s, load, e1, k3, k2q, phi_s, phi_c, phi_lo, phi_max,
+                                    shear_per_v, relax_dt)
+        a_phi = k3 * (phi - phi_c)
+        lo, hi = 0.0, top
+        for _ in range(60):
+            g, dg = _friction_residual(s, w, a_dt, load, e1, a_phi, k3, k2q, q, phi, phi_c,
+                                       phi_lo, mu1, dmu, i0, rate_terms)
+            if g == 0.0:
+                break
+            if g > 0.0:
+                hi = s
+            else:
+                lo = s
+            s_new = s - g / dg if dg > 0.0 else -1.0
+            newton = lo < s_new < hi
+            if not newton:
+                s_new = 0.5 * (lo + hi)
+            done = abs(s_new - s) <= (1e-10 if newton else 1e-14) * s_new
             s = s_new
-            break
-        s = s_new
+            if done:
+                break
+        if abs(s - s_pass) <= 1e-8 * s:
+            break  # the relaxed φ^s of this speed is the one solved with
     return min(s * s, w)  # s = √w squared may exceed w by an ulp
