@@ -188,9 +188,8 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
     With ``relax_dt`` > 0 the pressure is that of the mixture after its dilatancy relaxation
     over ``relax_dt`` at the new speed (:func:`_relaxed_at_speed`, γ̇ = ``shear_per_v`` v):
     friction and dilatancy as one backward-Euler step in the speed (E and the load are kept
-    at the current state), solved by passes: the relaxed φ^s at the speed of the start, then
-    at the speed of the previous pass, each a Newton solve with φ^s fixed, until a pass moves
-    s by less than 1e-8 s (at most 4 passes)."""
+    at the current state); the Newton derivative leaves out dφ/dv, and bisection guards
+    its steps."""
     x0 = max(load, 0.0)
     if w <= a_dt * mu1 * x0:
         return 0.0
@@ -203,32 +202,26 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
     qb = rate_terms * 2.5 * phi_c * a_dt * math.sqrt(q * xw)
     s = 2.0 * r / (qb + math.sqrt(qb * qb + 4.0 * qa * r)) if r > 0.0 else 0.5 * top
     s = min(max(s, 1e-3 * top), top)
-    passes = 4 if relax_dt > 0.0 else 1
-    for _ in range(passes):
-        s_pass = s
+    lo, hi = 0.0, top
+    for _ in range(60):
         phi = phi_s
         if relax_dt > 0.0:
             phi = _relaxed_at_speed(s * s, load, e1, k3, k2q, phi_s, phi_c, phi_lo, phi_max,
                                     shear_per_v, relax_dt)
-        a_phi = k3 * (phi - phi_c)
-        lo, hi = 0.0, top
-        for _ in range(60):
-            g, dg = _friction_residual(s, w, a_dt, load, e1, a_phi, k3, k2q, q, phi, phi_c,
-                                       phi_lo, mu1, dmu, i0, rate_terms)
-            if g == 0.0:
-                break
-            if g > 0.0:
-                hi = s
-            else:
-                lo = s
-            s_new = s - g / dg if dg > 0.0 else -1.0
-            newton = lo < s_new < hi
-            if not newton:
-                s_new = 0.5 * (lo + hi)
-            done = abs(s_new - s) <= (1e-10 if newton else 1e-14) * s_new
-            s = s_new
-            if done:
-                break
-        if abs(s - s_pass) <= 1e-8 * s:
-            break  # the relaxed φ^s of this speed is the one solved with
+        g, dg = _friction_residual(s, w, a_dt, load, e1, k3 * (phi - phi_c), k3, k2q, q, phi,
+                                   phi_c, phi_lo, mu1, dmu, i0, rate_terms)
+        if g == 0.0:
+            break
+        if g > 0.0:
+            hi = s
+        else:
+            lo = s
+        s_new = s - g / dg if dg > 0.0 else -1.0
+        newton = lo < s_new < hi
+        if not newton:
+            s_new = 0.5 * (lo + hi)
+        done = abs(s_new - s) <= (1e-10 if newton else 1e-14) * s_new
+        s = s_new
+        if done:
+            break
     return min(s * s, w)  # s = √w squared may exceed w by an ulp

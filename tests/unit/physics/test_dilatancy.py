@@ -123,8 +123,7 @@ def test_friction_at_the_new_speed_solves_its_implicit_equation(w, a_dt, phi, e1
         if x > 1e-6:  # the same, from the module's μ(Iv)
             assert math.isclose(force, mu_of_viscous_number(q * v / x, MU1, MU2, I0, PHI_C) * x,
                                 rel_tol=1e-9)
-    # the residual of v + a_dt F(v) = w: to the Newton tolerance (|Δs| ≤ 1e-10 s) with φ^s
-    # fixed; with the relaxation, to the passes' tolerance (|Δs| ≤ 1e-8 s between passes,
-    # at most 4)
-    tol = 1e-8 if relax == 0.0 else 1e-5
+    # the residual of v + a_dt F(v) = w, to the solver's tolerance (|Δs| ≤ 1e-10 s; with the
+    # relaxation the Newton steps are inexact and stop on a step of that size: 1e-6)
+    tol = 1e-8 if relax == 0.0 else 1e-6
     assert abs(v + a_dt * force - w) <= tol * w + 1e-12
