@@ -240,7 +240,7 @@ def conservation_rows(case_name: str, run: str, ds: xr.Dataset) -> list[dict]:
 
 def pore_pressure_rows(case_name: str, run: str, ds: xr.Dataset) -> list[dict]:
     """The largest excess pore pressure relative to the buoyant overburden at the bed, over
-    every output time and every cell with a mixture (issue 11): the overburden is
+    every output time and every cell with a mixture: the overburden is
     p_c + p_e = P0 + p_extra (the mixture's buoyant weight, an upper grain layer's weight and
     the curvature load; docs/two-phase.md, Section 3.3). ``excess``: p_e/overburden ≤ 1 by
     construction (at most liquefied); ``suction``: −p_e/overburden, unbounded (the Darcy
