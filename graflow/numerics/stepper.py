@@ -54,8 +54,7 @@ def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa
                          q_out, kf, bad):
     """:func:`update` without friction (no velocity division: a separate loop, so that
     LLVM vectorises both). Its lines repeat update's on purpose: branching on the law inside
-    one loop measured slower (Coulomb 74 → 48 M cell-updates/s); a shared inlined helper was
-    tried but not measured on an idle machine, so it was not kept."""
+    one loop measured slower (Coulomb 74 → 48 M cell-updates/s)."""
     ng = NG
     n = h.shape[0] - 2 * ng
     lam = dt / dx
