@@ -2,17 +2,20 @@
 :mod:`graflow.numerics.multilayer`), called by
 :func:`graflow.numerics.mixture_stepper.update_stack`:
 
-- on the forward-Euler value of the stage: :func:`mass_transfer`, M^s (Eq. 75) or M^f
-  (Eq. 78), limited by what the source holds and by φ_max, momentum carried from the layer
-  the mass leaves (Eqs. 48–49, 57–58);
-- then, on the Heun-combined value, over a1·Δt (the stiff part): :func:`settle_dilute_mixture`
-  and :func:`mix_pure_layers` (a grain-free mixture settles; pure fluid meeting pure grains
-  fills their pores — the open point of model-notes: a rule that conserves each phase),
-  :func:`layer_friction` (inter-layer friction, Eqs. 48–49 with μ^i from Eq. 84 and 57–59;
-  basal friction, Eq. 49/64 with μ(Iv) Eq. 86 or Coulomb; Manning Eq. 87; the pure layers as
-  in the single-medium paths; the coupled stopping rule of Appendix E), the Darcy drag
-  (Eqs. 7, 49–50) solved by backward Euler together with the mixture's basal friction
-  (:func:`graflow.physics.mixture.implicit_drag_share`).
+- on the forward-Euler value of the stage: :func:`mass_transfer`, the divergence part of
+  the transfer, M^s (Eq. 75) or M^f (Eq. 78), limited by what the source holds and by φ_max,
+  momentum carried from the layer the mass leaves (Eqs. 48–49, 57–58);
+- then, on the combined value of the stage, over a1·Δt (the stiff part):
+  :func:`settle_dilute_mixture` and :func:`mix_pure_layers` (a grain-free mixture settles;
+  pure fluid meeting pure grains fills their pores — the open point of model-notes: a rule
+  that conserves each phase), :func:`cap_packing` (φ^s ≤ φ_max), :func:`layer_friction`
+  (inter-layer friction, Eqs. 48–49 with μ^i from Eq. 84 and 57–59; basal friction, Eq. 49/64
+  with μ(Iv) Eq. 86 or Coulomb, with the contact pressure at the new speed where the mixture
+  dilates; Manning Eq. 87; the pure layers as in the single-medium paths; the coupled stopping
+  rule of Appendix E), the Darcy drag (Eqs. 7, 49–50) solved by backward Euler together with
+  the mixture's basal friction (:func:`graflow.physics.mixture.implicit_drag_share`), and
+  last :func:`dilatancy_relaxation`, the dilatancy part of the transfer (Eqs. 72–80) as an
+  exact relaxation of φ^s at the new velocity.
 """
 
 import math
@@ -22,8 +25,9 @@ from numba import njit
 from graflow.numerics import mixture_params as P
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
 from graflow.physics.dilatancy import (contact_pressure, coupled_mu_iv_speed,
-                                       equilibrium_volume_fraction, relaxation_slope,
-                                       relaxed_volume_fraction, shear_thickness)
+                                       equilibrium_volume_fraction, pore_pressure_per_speed,
+                                       relaxation_slope, relaxed_volume_fraction,
+                                       shear_thickness)
 from graflow.physics.mixture import (implicit_drag_share_of_phases,
                                      mu_iv_velocity)
 
@@ -385,9 +389,7 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
                 # current speed (else the fixed-load solve below is the same to 1e-6)
                 rho_s = p[P.RHO_S]
                 phi = hs / hm
-                phi_f = 1.0 - phi
-                e1 = (p[P.K4] * 150.0 * p[P.ETA] * phi * phi
-                      / (phi_f * phi_f * phi_f * p[P.DIAM] * p[P.DIAM]) * hm)
+                e1 = pore_pressure_per_speed(hm, phi, p[P.ETA], p[P.DIAM], p[P.K4])
                 q = 3.0 * p[P.ETA] / h_sh
                 u_rel = u_star - u_wall
                 w = abs(u_rel)

@@ -1,14 +1,15 @@
-"""SSP-RK2 time stepping of the two-phase, two-layer state (8 rows, see
-:mod:`graflow.numerics.multilayer`), sources split per stage as in
-:mod:`graflow.numerics.stepper`.
+"""SSP Runge–Kutta time stepping (forward Euler, SSP-RK2, SSP-RK3) of the two-phase,
+two-layer state (8 rows, see :mod:`graflow.numerics.multilayer`), sources split per stage as
+in :mod:`graflow.numerics.stepper`.
 
 Per stage and cell: the flux difference, gravity g sinζ on every layer and phase, and the
 non-conservative products of Eqs. 48–49, 57–59 (layered interplay: −h^g g cosζ ∂x h^m,
 −h^m g ∂x(h^g φ^g cosζ), −h^pf g cosζ ∂x h^m, −h^m φ^f g ∂x(h^pf cosζ),
 −γ h^m φ^s g ∂x(h^pf cosζ); phased interplay: ½ γ (h^m)² g cosζ ∂x φ^s and
 ½ (h^m)² g cosζ ∂x φ^f), gradients by the generalised minmod limiter; then the source steps
-of :mod:`graflow.numerics.mixture_sources`. The non-conservative products and the dilatancy
-of a layer thinner than h_min are off; fluxes, gravity, drag and friction act on every layer.
+of :mod:`graflow.numerics.mixture_sources`. The non-conservative products of a layer thinner
+than h_min and the dilatancy of a mixture thinner than max(h_min, d) are off; fluxes,
+gravity, drag and friction act on every layer.
 """
 
 import math

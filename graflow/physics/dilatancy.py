@@ -28,8 +28,24 @@ import math
 
 from numba import njit
 
-#: Kozeny–Carman constant (as graflow.physics.mixture.KOZENY_CARMAN) in E of Eq. 80
-_KC = 150.0
+from graflow.physics.mixture import KOZENY_CARMAN
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def pore_pressure_per_speed(h, phi_s, eta, d, k4):
+    """E/|ū^s| = K4 150 η (φ^s)² h/((1 − φ^s)³ d²) [Pa s m-1], the coefficient of the excess
+    pore pressure in Eq. 80 (the Kozeny–Carman drag of Eq. 7 over the layer)."""
+    phi_f = 1.0 - phi_s
+    return k4 * KOZENY_CARMAN * eta * phi_s * phi_s / (phi_f * phi_f * phi_f * d * d) * h
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _clamped_equilibrium(load, visc, phi_c, phi_lo):
+    """φ^c − K2 η γ̇/p_c clamped to [φ_lo, φ^c] at p_c = ``load`` (``visc`` = K2 η γ̇);
+    φ_lo where there is no contact load under shear, φ^c without shear."""
+    if load <= 0.0:
+        return phi_lo if visc > 0.0 else phi_c
+    return min(max(phi_c - visc / load, phi_lo), phi_c)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -56,8 +72,7 @@ def contact_pressure(h, h_shear, phi_s, us, p_extra, rho_s, rho_f, gc, eta, d, p
     load = p0 + p_extra
     if not dilatancy or h <= 0.0:
         return max(load, 0.0), 0.0, 0.0
-    phi_f = 1.0 - phi_s
-    e = k4 * _KC * eta * phi_s * phi_s / (phi_f * phi_f * phi_f * d * d) * h * abs(us)
+    e = pore_pressure_per_speed(h, phi_s, eta, d, k4) * abs(us)
     a = k3 * (phi_s - phi_c)
     visc = k2 * eta * 3.0 * abs(us) / h_shear  # K2 η γ̇ [Pa]
     lin = load + e * a
@@ -80,10 +95,7 @@ def equilibrium_volume_fraction(h, h_shear, phi_s, us, p_extra, rho_s, rho_f, gc
     (no excess pore pressure, Eq. 80) and φ* = clamp(φ^c − K2 η γ̇/p_c, φ_lo, φ^c) (Eq. 18);
     φ_lo where there is no contact load under shear, φ^c without shear."""
     load = max((rho_s - rho_f) * h * phi_s * gc, 0.0) + p_extra
-    visc = k2 * eta * 3.0 * abs(us) / h_shear
-    if load <= 0.0:
-        return phi_lo if visc > 0.0 else phi_c
-    return min(max(phi_c - visc / load, phi_lo), phi_c)
+    return _clamped_equilibrium(load, k2 * eta * 3.0 * abs(us) / h_shear, phi_c, phi_lo)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -141,10 +153,7 @@ def _relaxed_at_speed(v, load, e1, k3, k2q, phi0, phi_c, phi_lo, phi_max, shear_
         return phi0
     _, _, tp = _pressure_of_speed(v, load, e1, k3 * (phi0 - phi_c), k3, k2q, phi0, phi_c,
                                   phi_lo)
-    if load > 0.0:
-        phi_star = min(max(phi_c - k2q * v / load, phi_lo), phi_c)
-    else:
-        phi_star = phi_lo
+    phi_star = _clamped_equilibrium(load, k2q * v, phi_c, phi_lo)
     rate = shear_per_v * v * relaxation_slope(tp, phi0, phi_star, k3)
     return min(relaxed_volume_fraction(phi0, phi_star, rate, dt), phi_max)
 
