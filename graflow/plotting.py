@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.patches import Patch, Polygon  # noqa: E402
 
 from graflow.io.netcdf import atomic_path  # noqa: E402
 from graflow.variables import FLOW_REGIMES, LAYERS, VARIABLES  # noqa: E402
@@ -67,13 +67,16 @@ def _draw_layers(ax, ds: xr.Dataset, k: int) -> list:
         Xt = ds[f"{lay.name}_top_horizontal_position"].values[k]
         Zt = ds[f"{lay.name}_top_elevation"].values[k]
         colour = LAYER_COLOURS.get(lay.name, "tab:gray")
-        # polygon top forward + bottom backward; zero-thickness parts have zero area
-        poly = ax.fill(np.r_[Xt, below_X[::-1]], np.r_[Zt, below_Z[::-1]],
-                       color=colour, alpha=0.35, lw=0)
+        # polygon top forward + bottom backward; zero-thickness parts have zero area. Added
+        # as an artist: the axes limits are fixed (_axes), and add_patch would walk every
+        # vertex to update the data limits (a quarter of a second per layer at 3300 cells)
+        poly = Polygon(np.column_stack([np.r_[Xt, below_X[::-1]], np.r_[Zt, below_Z[::-1]]]),
+                       closed=True, facecolor=colour, alpha=0.35, lw=0)
+        ax.add_artist(poly)
         h = ds[lay.thickness].values[k]
         line, = ax.plot(Xt, np.where(h > _EPS, Zt, np.nan), color=colour, lw=1.2,
                         label=lay.label)
-        artists += [*poly, line]
+        artists += [poly, line]
         below_X, below_Z = Xt, Zt
     return artists
 

@@ -28,7 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 
-KERNEL_MODULES = ("mixture_stepper", "mixture_sources", "multilayer", "single_layer",
+KERNEL_MODULES = ("coupled_friction", "dilatancy", "mixture_stepper", "mixture_sources", "multilayer", "single_layer",
                   "reconstruction",
                   "boundary", "mixture", "friction")
 LIBM = ("cbrt", "expm1", "exp", "log", "pow")  # libm calls made by the kernels

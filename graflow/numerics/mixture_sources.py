@@ -24,7 +24,8 @@ from numba import njit
 
 from graflow.numerics import mixture_params as P
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
-from graflow.physics.dilatancy import (contact_pressure, coupled_mu_iv_speed,
+from graflow.physics.coupled_friction import coupled_mu_iv_speed
+from graflow.physics.dilatancy import (contact_pressure,
                                        equilibrium_volume_fraction, pore_pressure_per_speed,
                                        relaxation_slope, relaxed_volume_fraction,
                                        shear_thickness)
@@ -295,14 +296,52 @@ def _grain_friction(law, u, h, dt, normal, p, gain):
                          p[P.DIAM], p[P.PHI_G], p[P.H_MIN], gain)
 
 
+# what friction_before_basal leaves of the mixture grains' basal friction
+SOLVED, FIXED_LOAD, COUPLED = 0, 1, 2
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def feedback_coefficients(hg, hs, hw, p):
+    """(φ^s, e1, q, h_γ) of a dilating mixture: its solid fraction, e1 = E/|ū^s| [Pa s m-1]
+    of Eq. 80 (graflow.physics.dilatancy.pore_pressure_per_speed), q = 3η/h_γ [Pa s m-1]
+    (Iv = q |ū^s|/p_c) and the shear thickness h_γ."""
+    hm = hs + hw
+    phi = hs / hm
+    h_sh = shear_thickness(hm, hg, p[P.DIAM])
+    return (phi, pore_pressure_per_speed(hm, phi, p[P.ETA], p[P.DIAM], p[P.K4]),
+            3.0 * p[P.ETA] / h_sh, h_sh)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def coupled_friction_speed(e, u_rel, x0, a_dt, dt, p):
+    """|ū^s − u_b| after the basal friction of mode :data:`COUPLED` of one cell
+    (graflow.physics.coupled_friction.coupled_mu_iv_speed on the cell's coefficients;
+    Coulomb: μ = tanδ without rate terms; the relaxation over ``dt``)."""
+    phi, e1, q, h_sh = feedback_coefficients(e[0], e[4], e[6], p)
+    coulomb = int(p[P.MIX_LAW]) == COULOMB
+    mu1 = p[P.MIX_P0]
+    return coupled_mu_iv_speed(abs(u_rel), a_dt, x0, e1, p[P.K3] * (phi - p[P.PHI_C]),
+                               p[P.K3], p[P.K2] * q, q, phi, p[P.PHI_C], p[P.PHI_LO], mu1,
+                               mu1 if coulomb else p[P.MIX_P1], p[P.MIX_P2],
+                               0.0 if coulomb else 1.0, p[P.PHI_MAX], 3.0 / h_sh, dt)
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     """:func:`layer_friction` up to the mixture grains' basal friction: the interfaces, the
-    Manning friction of the mixture fluid, the drag share and, with the Coulomb law, the basal
-    friction itself. Returns ``(ug, uf, us, uw, share, locked, pending, u_rel, load, c_v)``;
-    where ``pending`` the μ(Iv) friction (Eq. 86) is still to be solved, on the velocity
-    ``u_rel`` relative to the bed with the load per mass ``load`` and ``c_v`` = Iv/|ū^s|
-    (:func:`graflow.physics.mixture.mu_iv_velocity`); ``us`` is then the velocity before it."""
+    Manning friction of the mixture fluid, the drag share and, where it is closed here, the
+    basal friction itself. Returns ``(ug, uf, us, uw, share, locked, mode, u_rel, load_m,
+    c_v, x0, a_dt)``; ``mode`` says what is left of the basal friction of the mixture grains:
+
+    - :data:`SOLVED`: nothing (``us`` is the velocity after it);
+    - :data:`FIXED_LOAD`: the μ(Iv) friction (Eq. 86) at the fixed load, on the velocity
+      ``u_rel`` relative to the bed, with the load per mass ``load_m`` and ``c_v`` =
+      Iv/|ū^s| (:func:`graflow.physics.mixture.mu_iv_velocity`);
+    - :data:`COUPLED`: the friction with the contact pressure at the new speed
+      (:func:`graflow.physics.coupled_friction.coupled_mu_iv_speed`, w = |u_rel|, its
+      ``load`` = ``x0`` [Pa], ``a_dt``, the rest from :func:`feedback_coefficients`).
+
+    In the last two ``us`` is the velocity before the basal friction."""
     h_min = p[P.H_MIN]
     phi_g = p[P.PHI_G]
     hg, hf, hs, hw = e[0], e[2], e[4], e[6]
@@ -381,42 +420,33 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
         if load > 0.0:
             h_sh = shear_thickness(hm, hg, p[P.DIAM])
             coulomb = int(p[P.MIX_LAW]) == COULOMB
-            feedback = False
             if dilatancy_active(e, p):
                 # the pore-pressure feedback: the contact pressure taken at the new speed
-                # (physics.dilatancy.coupled_mu_iv_speed; Coulomb: μ = tanδ, no rate terms),
-                # where it changes the load by more than 1e-6 of it between rest and the
-                # current speed (else the fixed-load solve below is the same to 1e-6)
-                rho_s = p[P.RHO_S]
-                phi = hs / hm
-                e1 = pore_pressure_per_speed(hm, phi, p[P.ETA], p[P.DIAM], p[P.K4])
-                q = 3.0 * p[P.ETA] / h_sh
+                # (physics.coupled_friction; Coulomb: μ = tanδ, no rate terms), where it
+                # changes the load by more than 1e-6 of it between rest and the current
+                # speed (else the fixed-load solve below is the same to 1e-6)
+                phi, e1, q, _ = feedback_coefficients(hg, hs, hw, p)
                 u_rel = u_star - u_wall
                 w = abs(u_rel)
-                x0 = buoyant_weight(e, gc, p) + rho_s * load - p_b
+                x0 = buoyant_weight(e, gc, p) + p[P.RHO_S] * load - p_b
                 a_dil = p[P.K3] * (phi - p[P.PHI_C])
                 # |p_c(w) − p_c(0)| ≤ E |tanψ| with E = e1 w, |tanψ| ≤ |A| + K3 K2 q w/p_c
                 bound = e1 * w * (abs(a_dil) + p[P.K3] * p[P.K2] * q * w / max(x0, 1e-300))
-                feedback = bound > 1e-6 * x0
-            if feedback:
-                mu1 = p[P.MIX_P0]
-                v = coupled_mu_iv_speed(w, dt * inv_rho_s / m_tot, x0, e1, a_dil, p[P.K3],
-                                        p[P.K2] * q, q, phi, p[P.PHI_C], p[P.PHI_LO], mu1,
-                                        mu1 if coulomb else p[P.MIX_P1],
-                                        p[P.MIX_P2], 0.0 if coulomb else 1.0, p[P.PHI_MAX],
-                                        3.0 / h_sh, dt)
-                us = math.copysign(v, u_rel) + u_wall
-            elif coulomb:
+                if bound > 1e-6 * x0:
+                    return (ug, uf, u_star, uw, share, locked, COUPLED, u_rel, 0.0, 0.0, x0,
+                            dt * inv_rho_s / m_tot)
+            if coulomb:
                 us = coulomb_velocity(u_star - u_wall, dt, load_m, p[P.MIX_P0]) + u_wall
             else:
                 # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h_γ (Eq. 85 on the shear thickness, as
                 # the dilatancy) and p the whole normal stress the grain contacts carry
                 # (ρ^s · load, the p_c of the dilatancy), so that μ p stays finite as p → 0
                 c_v = 3.0 * p[P.ETA] / (h_sh * p[P.RHO_S] * load)
-                return ug, uf, u_star, uw, share, locked, True, u_star - u_wall, load_m, c_v
+                return (ug, uf, u_star, uw, share, locked, FIXED_LOAD, u_star - u_wall,
+                        load_m, c_v, 0.0, 0.0)
         else:
             us = u_star
-    return ug, uf, us, uw, share, locked, False, 0.0, 0.0, 0.0
+    return ug, uf, us, uw, share, locked, SOLVED, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -456,9 +486,11 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
 
     ``p_b`` particle basal pressure [Pa] (Eq. 80), ``k_fluid``/``k_mix`` Manning coefficients
     [m-1] of the pure fluid and of the mixture fluid (Eq. 87). Returns nothing; edits e."""
-    ug, uf, us, uw, share, locked, pending, u_rel, load, c_v = friction_before_basal(
-        e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p)
-    if pending:
-        us = mu_iv_velocity(u_rel, dt, load, c_v, p[P.MIX_P0], p[P.MIX_P1], p[P.MIX_P2],
+    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt = (
+        friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p))
+    if mode == FIXED_LOAD:
+        us = mu_iv_velocity(u_rel, dt, load_m, c_v, p[P.MIX_P0], p[P.MIX_P1], p[P.MIX_P2],
                             p[P.PHI_C]) + u_wall
+    elif mode == COUPLED:
+        us = math.copysign(coupled_friction_speed(e, u_rel, x0, a_dt, dt, p), u_rel) + u_wall
     friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_fluid, u_wall, p)

@@ -23,11 +23,13 @@ from graflow.numerics.multilayer import (N_FX, NPAIR, ZEROED, fill_ghosts_stack,
                                         reconstruct_stack)
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
 from graflow.numerics.well_balance import N_WB, bed_coefficients
-from graflow.numerics.mixture_sources import (bed_pressure, buoyant_weight, cap_packing,
-                                              dilatancy_relaxation,
+from graflow.numerics.mixture_sources import (COULOMB, COUPLED, FIXED_LOAD, bed_pressure,
+                                              buoyant_weight, cap_packing,
+                                              dilatancy_relaxation, feedback_coefficients,
                                               friction_after_basal, friction_before_basal,
                                               mass_transfer, mix_pure_layers,
                                               settle_dilute_mixture)
+from graflow.physics.coupled_friction import coupled_mu_iv_speeds
 from graflow.physics.friction import manning_coefficient
 from graflow.physics.mixture import mu_iv_velocities
 
@@ -39,7 +41,13 @@ ROWS = 8
 # the velocities, drag share and locking that friction_after_basal needs
 KF_FLUID, KF_MIX = 0, 1
 B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2, 12)
-N_KF = 12
+# then the batch of cells whose basal friction takes the contact pressure at the new speed
+# (mode COUPLED of friction_before_basal): cell index, the signed velocity relative to the
+# bed, the solve's inputs (physics.coupled_friction.coupled_mu_iv_speeds), its scratch and
+# output, and what friction_after_basal needs
+(C_CELL, C_U, C_W, C_ADT, C_X0, C_E1, C_K2Q, C_Q, C_PHI, C_SHEAR, C_S, C_LO, C_HI, C_STATE,
+ C_OUT, C_UG, C_UF, C_UW, C_SHARE, C_LOCKED) = range(12, 32)
+N_KF = 32
 from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, cells_around,  # noqa: E402
                                       held_span)
 
@@ -90,6 +98,42 @@ def _occupied_range(U, U0, ng, n):
 
 
 @njit(cache=True, error_model="numpy")
+def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
+    """The basal friction of the ``count`` cells of mode COUPLED stored in the rows C_* of
+    ``kf`` (their state before it in ``Uout``), solved together
+    (physics.coupled_friction.coupled_mu_iv_speeds), then the rest of their friction and
+    their dilatancy relaxation, as update_stack does for the other cells."""
+    for k in range(count):
+        j = int(kf[C_CELL, k])
+        phi, e1, q, h_sh = feedback_coefficients(Uout[0, j], Uout[4, j], Uout[6, j], p)
+        kf[C_W, k] = abs(kf[C_U, k])
+        kf[C_E1, k] = e1
+        kf[C_K2Q, k] = p[P.K2] * q
+        kf[C_Q, k] = q
+        kf[C_PHI, k] = phi
+        kf[C_SHEAR, k] = 3.0 / h_sh
+    coulomb = int(p[P.MIX_LAW]) == COULOMB
+    mu1 = p[P.MIX_P0]
+    coupled_mu_iv_speeds(kf[C_W], kf[C_ADT], kf[C_X0], kf[C_E1], kf[C_K2Q], kf[C_Q],
+                         kf[C_PHI], kf[C_SHEAR], p[P.K3], p[P.PHI_C], p[P.PHI_LO], mu1,
+                         mu1 if coulomb else p[P.MIX_P1], p[P.MIX_P2],
+                         0.0 if coulomb else 1.0, p[P.PHI_MAX], dt, kf[C_S], kf[C_LO],
+                         kf[C_HI], kf[C_STATE], kf[C_OUT], count)
+    for k in range(count):
+        j = int(kf[C_CELL, k])
+        for r in range(ROWS):
+            e[r] = Uout[r, j]
+        u_wall = geo[3, j]
+        friction_after_basal(e, dt, gc_c[j], kappa_c[j], kf[C_UG, k], kf[C_UF, k],
+                             math.copysign(kf[C_OUT, k], kf[C_U, k]) + u_wall, kf[C_UW, k],
+                             kf[C_SHARE, k], kf[C_LOCKED, k] > 0.5,
+                             kf[KF_FLUID, j] if manning else 0.0, u_wall, p)
+        dilatancy_relaxation(e, dt, gc_c[j], kappa_c[j], u_wall, p)
+        for r in range(ROWS):
+            Uout[r, j] = e[r]
+
+
+@njit(cache=True, error_model="numpy")
 def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta, p,
                  Uout, kf, e, bad):
     """One stage U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells (L: fluxes,
@@ -107,6 +151,7 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
     neg_tol = -1e-9 * h_min
     manning = p[P.MANNING] > 0.0
     batch = 0  # cells whose μ(Iv) basal friction is solved together (rows B_* of kf)
+    coupled = 0  # cells whose friction takes the pressure at the new speed (rows C_*)
     code = OK
     neg_value = 0.0
     # cells farther than one cell from any layer of U or U0 (ghosts included) get no flux and
@@ -196,12 +241,12 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             kf[KF_MIX, j] = manning_coefficient(hm_e, p[P.G], p[P.MANNING], h_min) if hm_e > 0.0 else 0.0
         k_fluid = kf[KF_FLUID, j] if manning else 0.0
         k_mix = kf[KF_MIX, j] if manning else 0.0
-        ug, uf, us, uw, share, locked, pending, u_rel, load, c_v = friction_before_basal(
-            e, dt_f, gc, kappa_c[j], p_b, k_fluid, k_mix, u_wall, p)
-        if pending:  # the μ(Iv) basal friction: solved for all such cells at once, below
+        ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt = (
+            friction_before_basal(e, dt_f, gc, kappa_c[j], p_b, k_fluid, k_mix, u_wall, p))
+        if mode == FIXED_LOAD:  # the μ(Iv) basal friction: solved for all such cells at once
             kf[B_CELL, batch] = j
             kf[B_U, batch] = u_rel
-            kf[B_LOAD, batch] = load
+            kf[B_LOAD, batch] = load_m
             kf[B_CV, batch] = c_v
             kf[B_UG, batch] = ug
             kf[B_UF, batch] = uf
@@ -209,10 +254,21 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             kf[B_SHARE, batch] = share
             kf[B_LOCKED, batch] = 1.0 if locked else 0.0
             batch += 1
+        elif mode == COUPLED:  # the friction at the new speed: also solved at once, below
+            kf[C_CELL, coupled] = j
+            kf[C_U, coupled] = u_rel
+            kf[C_X0, coupled] = x0
+            kf[C_ADT, coupled] = a_dt
+            kf[C_UG, coupled] = ug
+            kf[C_UF, coupled] = uf
+            kf[C_UW, coupled] = uw
+            kf[C_SHARE, coupled] = share
+            kf[C_LOCKED, coupled] = 1.0 if locked else 0.0
+            coupled += 1
         else:
             friction_after_basal(e, dt_f, gc, kappa_c[j], ug, uf, us, uw, share, locked,
                                  k_fluid, u_wall, p)
-            # dilatancy on the new velocity (the cells of the μ(Iv) batch: below)
+            # dilatancy on the new velocity (the cells of the batches: below)
             dilatancy_relaxation(e, dt_f, gc, kappa_c[j], u_wall, p)
         for r in range(ROWS):
             Uout[r, j] = e[r]
@@ -232,6 +288,8 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             dilatancy_relaxation(e, dt_f, gc_c[j], kappa_c[j], u_wall, p)
             for r in range(ROWS):
                 Uout[r, j] = e[r]
+    if coupled > 0:
+        _coupled_batch(Uout, kf, coupled, dt_f, gc_c, kappa_c, geo, manning, p, e)
     # the checks, cell by cell in order: the first failure counts (a negative Euler-stage
     # thickness found above, or a non-finite or negative result before it)
     for j in range(j0, j1):

@@ -234,11 +234,14 @@ def _mu_iv_newton(s, lo, hi, qa, qb, r, dmu, c_v, i0):
     g_den = (qa * s * s + qb * s - r) * den + dmu * iv
     if g_den == 0.0:
         return s, lo, hi, True
+    step = g_den * den / ((2.0 * qa * s + qb) * den * den + 2.0 * dmu * c_v * s * i0)
+    if abs(step) <= 1e-8 * s:  # converged (the bracket may have shrunk onto s by round-off)
+        return s - step, lo, hi, True
     if g_den > 0.0:
         hi = s
     else:
         lo = s
-    s_new = s - g_den * den / ((2.0 * qa * s + qb) * den * den + 2.0 * dmu * c_v * s * i0)
+    s_new = s - step
     newton = lo < s_new < hi
     if not newton:
         s_new = 0.5 * (lo + hi)

@@ -8,7 +8,8 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from graflow.physics.dilatancy import (_pressure_of_speed, contact_pressure, coupled_mu_iv_speed,
+from graflow.physics.coupled_friction import coupled_mu_iv_speed
+from graflow.physics.dilatancy import (_pressure_of_speed, contact_pressure,
                                        equilibrium_volume_fraction, relaxation_slope,
                                        relaxed_volume_fraction, shear_thickness)
 from graflow.physics.mixture import basal_particle_pressure, mu_of_viscous_number
@@ -123,7 +124,8 @@ def test_friction_at_the_new_speed_solves_its_implicit_equation(w, a_dt, phi, e1
         if x > 1e-6:  # the same, from the module's μ(Iv)
             assert math.isclose(force, mu_of_viscous_number(q * v / x, MU1, MU2, I0, PHI_C) * x,
                                 rel_tol=1e-9)
-    # the residual of v + a_dt F(v) = w, to the solver's tolerance (|Δs| ≤ 1e-10 s; with the
-    # relaxation the Newton steps are inexact and stop on a step of that size: 1e-6)
+    # the residual of v + a_dt F(v) = w, to the solver's tolerance (a last Newton step
+    # |Δs| ≤ 1e-7 s: quadratic without the relaxation, error ≲ 60 (1e-7)² s; with it the
+    # steps are inexact, error ≤ 2e-7 s, residual ≲ 2 × 2e-7 w: coupled_friction.NEWTON_TOL)
     tol = 1e-8 if relax == 0.0 else 1e-6
     assert abs(v + a_dt * force - w) <= tol * w + 1e-12

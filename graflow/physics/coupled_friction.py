@@ -1,0 +1,150 @@
+"""The basal friction of a dilating mixture with its contact pressure at the new speed
+(paper Eqs. 73, 80, 86; graflow's backward-Euler coupling, docs/two-phase.md Section 3.5).
+
+One cell's speed v ≥ 0 after the step solves v + a_dt F(v) = w, F(v) = μ(Iv) p_c(v)
+(:func:`coupled_mu_iv_speed`); :func:`coupled_mu_iv_speeds` solves it for many cells at once
+with the same arithmetic, so that the results agree bit for bit. Both are built from one
+start (:func:`_coupled_start`) and one safeguarded Newton step (:func:`_coupled_newton`).
+"""
+
+import math
+
+from numba import njit
+
+from graflow.physics.dilatancy import _friction_residual, _pressure_of_speed, _relaxed_at_speed
+
+# Newton steps the batch takes before the entries still unconverged are redone by the scalar
+# solve (from a start one step away from the root, two steps converge almost everywhere)
+COUPLED_BATCH_STEPS = 3
+MAX_NEWTON_STEPS = 60
+# a Newton step of relative size δ leaves a relative error ≈ K s δ² + ρ δ/(1 − ρ): K s =
+# s g''/2g' (quadratic convergence, ≲ 60 as in graflow.physics.mixture.mu_iv_velocity) and ρ
+# the rate of the inexact step (dg/ds leaves out dφ/ds of the relaxation): over 10⁴ random
+# cells of the unit tests' ranges ρ had median 4e-6, 99 % below 0.1, at most 0.67, so δ ≤ 1e-7
+# leaves at most 2e-7, far below the time-discretisation error of a step; one evaluation
+# for most cells
+NEWTON_TOL = 1e-7
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, rate_terms):
+    """``(at_rest, s0, top)``: whether the grains stay at rest (w ≤ a_dt μ1 p_c(0)), else the
+    start s0 of the search in s = √v, the root of the fixed-load μ(Iv) quadratic at p_c(w)
+    (an upper bound of the fixed-load root, as in graflow.physics.mixture.mu_iv_velocity),
+    kept in [1e-3 √w, √w]; top = √w bounds the root."""
+    x0 = max(load, 0.0)
+    if w <= a_dt * mu1 * x0:
+        return True, 0.0, 0.0
+    top = math.sqrt(w)
+    xw, _, _ = _pressure_of_speed(w, load, e1, a, k3, k2q, phi_s, phi_c, phi_lo)
+    r = w - a_dt * xw * mu1
+    qa = 1.0 + rate_terms * a_dt * q
+    qb = rate_terms * 2.5 * phi_c * a_dt * math.sqrt(q * xw)
+    s = 2.0 * r / (qb + math.sqrt(qb * qb + 4.0 * qa * r)) if r > 0.0 else 0.5 * top
+    return False, min(max(s, 1e-3 * top), top), top
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
+                    i0, rate_terms, phi_max, shear_per_v, relax_dt):
+    """One Newton step on g(s) = v + a_dt F(v) − w, safeguarded by bisection of the bracket
+    (lo, hi): ``(s, lo, hi, converged)``, converged once a Newton step is at most
+    :data:`NEWTON_TOL` s (a bisection step 1e-14 s) or g = 0. A step that small is taken
+    without the bracket test: at the root the bracket's end can be s itself, and the step,
+    rounded, would then fall outside it and send the search into bisection. With ``relax_dt`` > 0 φ^s is that after the dilatancy
+    relaxation at the speed s² (:func:`graflow.physics.dilatancy._relaxed_at_speed`); dg/ds
+    leaves out dφ/ds."""
+    phi = phi_s
+    if relax_dt > 0.0:
+        phi = _relaxed_at_speed(s * s, load, e1, k3, k2q, phi_s, phi_c, phi_lo, phi_max,
+                                shear_per_v, relax_dt)
+    g, dg = _friction_residual(s, w, a_dt, load, e1, k3 * (phi - phi_c), k3, k2q, q, phi,
+                               phi_c, phi_lo, mu1, dmu, i0, rate_terms)
+    if g == 0.0:
+        return s, lo, hi, True
+    step = g / dg if dg > 0.0 else math.inf
+    if abs(step) <= NEWTON_TOL * s:  # converged (the bracket may have shrunk onto s)
+        return s - step, lo, hi, True
+    if g > 0.0:
+        hi = s
+    else:
+        lo = s
+    s_new = s - step
+    newton = lo < s_new < hi
+    if not newton:
+        s_new = 0.5 * (lo + hi)
+    return s_new, lo, hi, abs(s_new - s) <= (NEWTON_TOL if newton else 1e-14) * s_new
+
+
+@njit(cache=True, error_model="numpy")
+def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, mu2, i0,
+                        rate_terms, phi_max=1.0, shear_per_v=0.0, relax_dt=0.0):
+    """Speed v ≥ 0 after the μ(Iv) basal friction (Eq. 86) with the contact pressure taken at
+    the new speed (backward Euler in the pore-pressure feedback of Eqs. 73, 80):
+    v + a_dt F(v) = w, F(v) = μ(Iv) p_c(v) = μ1 p_c + (μ2 − μ1) p_c Iv/(I0 + Iv) + q v
+    + (5/2) φ^c √(p_c q v), Iv = q v/p_c, q = 3η/h_γ [Pa s m-1], p_c(v) of
+    :func:`graflow.physics.dilatancy.contact_pressure` with E = e1 v (``load`` = P0 + p_extra,
+    ``a`` = K3 (φ^s − φ^c), ``k2q`` = K2 q). ``a_dt`` = Δt/(ρ^s* m) [m2 s kg-1 … per unit
+    grain volume], ``w`` = |u*|.
+
+    With E ≫ P0/|A| (fine grains, dense) p_c grows with v and the friction acts as a stiff
+    viscosity; lagging p_c by a step alternates stop and surge. Grains at rest stay at rest
+    while w ≤ a_dt μ1 p_c(0). Otherwise the root in (0, w] is found in s = √v (smooth where
+    the √Iv term is not) by Newton safeguarded by bisection (:func:`_coupled_newton`) from
+    :func:`_coupled_start`; where F falls with v (loose mixtures, liquefaction) the root found
+    is one of the roots. ``rate_terms`` 0 drops the q v and √Iv terms (Coulomb friction
+    μ1 = μ2 = tanδ). With ``relax_dt`` > 0 the pressure is that of the mixture after its
+    dilatancy relaxation over ``relax_dt`` at the new speed (γ̇ = ``shear_per_v`` v): friction
+    and dilatancy as one backward-Euler step in the speed (E and the load are kept at the
+    current state); bisection guards the inexact Newton steps."""
+    at_rest, s, top = _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo,
+                                     mu1, rate_terms)
+    if at_rest:
+        return 0.0
+    lo, hi = 0.0, top
+    for _ in range(MAX_NEWTON_STEPS):
+        s, lo, hi, done = _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s,
+                                          phi_c, phi_lo, mu1, mu2 - mu1, i0, rate_terms,
+                                          phi_max, shear_per_v, relax_dt)
+        if done:
+            break
+    return min(s * s, w)  # s = √w squared may exceed w by an ulp
+
+
+@njit(cache=True, error_model="numpy")
+def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_c, phi_lo,
+                         mu1, mu2, i0, rate_terms, phi_max, relax_dt, s, lo, hi, state, out,
+                         count):
+    """:func:`coupled_mu_iv_speed` for the first ``count`` entries of the arrays ``w`` …
+    ``shear_per_v`` (``a`` = K3 (φ^s − φ^c) from ``phi_s``), into ``out``: the same numbers,
+    bit for bit. The entries take :data:`COUPLED_BATCH_STEPS` Newton steps together, one step
+    of all of them at a time (the scalar solve is a chain of square roots, divisions and an
+    exponential that one cell at a time leaves the processor waiting on); the entries still
+    unconverged are redone by the scalar solve. ``s``, ``lo``, ``hi``, ``state``: scratch of
+    at least ``count`` entries (state 0 searching, 1 at rest, 2 converged)."""
+    dmu = mu2 - mu1
+    for k in range(count):
+        at_rest, s[k], hi[k] = _coupled_start(w[k], a_dt[k], load[k], e1[k],
+                                              k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k],
+                                              phi_s[k], phi_c, phi_lo, mu1, rate_terms)
+        lo[k] = 0.0
+        state[k] = 1.0 if at_rest else 0.0
+    for _ in range(COUPLED_BATCH_STEPS):
+        for k in range(count):
+            if state[k] == 0.0:
+                s[k], lo[k], hi[k], done = _coupled_newton(
+                    s[k], lo[k], hi[k], w[k], a_dt[k], load[k], e1[k], k3, k2q[k], q[k],
+                    phi_s[k], phi_c, phi_lo, mu1, dmu, i0, rate_terms, phi_max,
+                    shear_per_v[k], relax_dt)
+                if done:
+                    state[k] = 2.0
+    for k in range(count):
+        if state[k] == 1.0:
+            out[k] = 0.0
+        elif state[k] == 2.0:
+            out[k] = min(s[k] * s[k], w[k])
+        else:
+            out[k] = coupled_mu_iv_speed(w[k], a_dt[k], load[k], e1[k],
+                                         k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k], phi_s[k],
+                                         phi_c, phi_lo, mu1, mu2, i0, rate_terms, phi_max,
+                                         shear_per_v[k], relax_dt)
