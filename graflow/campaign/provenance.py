@@ -1,4 +1,5 @@
-"""Where and with what a campaign ran: versions, git commit, machine, timestamps."""
+"""Where and with what a campaign ran: versions, graflow's own git commit, machine,
+timestamps."""
 
 from __future__ import annotations
 
@@ -41,19 +42,36 @@ def _git(args: list[str], cwd: Path) -> str | None:
     return out.stdout.strip() if out.returncode == 0 else None
 
 
-def git_state(cwd: Path | None = None) -> tuple[str | None, bool | None]:
-    """``(commit, dirty)`` of the git checkout holding ``cwd`` (default: the current
-    directory) or else holding the graflow package; ``(None, None)`` outside git."""
-    candidates = [Path.cwd() if cwd is None else Path(cwd), Path(__file__).resolve().parents[2]]
-    for where in candidates:
-        if not where.is_dir():
-            continue
-        commit = _git(["rev-parse", "HEAD"], where)
-        if commit:
-            status = _git(["status", "--porcelain", "--untracked-files=no"], where)
-            return commit, (None if status is None else bool(status))
-        # not a checkout (or no commit yet): try the next place
-    return None, None
+def source_dir() -> Path:
+    """The directory of the graflow package actually imported (``graflow/``)."""
+    return Path(__file__).resolve().parents[1]
+
+
+def git_state(source: Path | None = None) -> tuple[str | None, bool | None]:
+    """``(commit, dirty)`` of the git checkout that holds and tracks the graflow source in
+    ``source`` (default: :func:`source_dir`, the package imported), ``(None, None)`` when
+    that source is not tracked by git (an installed wheel, even one inside some other
+    repository, e.g. a venv in a project's tree; no git executable). The current directory
+    plays no part: a campaign run from inside another repository records graflow's commit.
+    ``dirty`` is whether tracked files of that checkout differ from the commit."""
+    where = source_dir() if source is None else Path(source)
+    if not where.is_dir():
+        return None, None
+    # the package must be tracked by the repository around it, not merely lie inside one
+    if _git(["ls-files", "--error-unmatch", "--", "__init__.py"], where) is None:
+        return None, None
+    commit = _git(["rev-parse", "HEAD"], where)
+    if not commit:
+        return None, None
+    status = _git(["status", "--porcelain", "--untracked-files=no"], where)
+    return commit, (None if status is None else bool(status))
+
+
+def origin(commit: str | None) -> str:
+    """How the graflow source was found, for the reader of a report."""
+    if commit is not None:
+        return "git checkout"
+    return f"no git (installed graflow {__version__})"
 
 
 def environment() -> dict:
@@ -61,6 +79,8 @@ def environment() -> dict:
     commit, dirty = git_state()
     return {
         "graflow_version": __version__,
+        "graflow_source": str(source_dir()),
+        "graflow_origin": origin(commit),
         "git_commit": commit,
         "git_dirty": dirty,
         "versions": {dist: package_version(dist, module) for dist, module in PACKAGES.items()}

@@ -127,8 +127,10 @@ def report(entries: list[dict], rows: list[dict], out_dir: Path, data_dir: Path,
     counts = {s: sum(1 for r in rows if r["kind"] == "signature" and r["status"] == s)
               for s in ("passed", "failed", "undecided", "error")}
     head = ["# graflow campaign: " + ", ".join(e["name"] for e in entries), "",
-            f"graflow {provenance['graflow_version']}, commit "
-            f"`{provenance['git_commit'] or 'unknown'}`, {provenance['start']} → "
+            f"graflow {provenance['graflow_version']}, "
+            + (f"commit `{provenance['git_commit']}`" if provenance.get("git_commit")
+               else provenance.get("graflow_origin", "commit unknown"))
+            + f", {provenance['start']} → "
             f"{provenance['end']} (UTC); configuration in [config.json](config.json), "
             "provenance in [provenance.json](provenance.json), every metric in "
             "[metrics.json](metrics.json) / [metrics.csv](metrics.csv).", "",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import json
+import subprocess
 import sys
 import types
 from pathlib import Path
@@ -126,14 +127,48 @@ def dummy_case():
         yield DummyDamBreak
 
 
+def foreign_git_repo(path: Path) -> str | None:
+    """Make ``path`` an unrelated git repository with one commit; its commit (None when
+    no git executable is at hand)."""
+    try:
+        subprocess.run(["git", "init", "-q", str(path)], check=True, capture_output=True)
+        subprocess.run(["git", "-C", str(path), "-c", "user.name=t", "-c", "user.email=t@t",
+                        "commit", "-q", "--allow-empty", "-m", "unrelated"], check=True,
+                       capture_output=True)
+        return subprocess.run(["git", "-C", str(path), "rev-parse", "HEAD"], check=True,
+                              capture_output=True, text=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def graflow_commit() -> str | None:
+    """The commit of the graflow source imported by the tests, straight from git (None
+    when that source is not a git checkout, e.g. an installed wheel)."""
+    import graflow
+
+    src = Path(graflow.__file__).resolve().parent
+    try:
+        tracked = subprocess.run(["git", "-C", str(src), "ls-files", "--error-unmatch",
+                                  "__init__.py"], capture_output=True)
+        head = subprocess.run(["git", "-C", str(src), "rev-parse", "HEAD"],
+                              capture_output=True, text=True)
+    except OSError:
+        return None
+    return head.stdout.strip() if tracked.returncode == 0 == head.returncode else None
+
+
 @pytest.fixture(scope="module")
 def campaign_dir(tmp_path_factory):
-    """One campaign of the dummy case (module-wide: the tests below only read it)."""
+    """One campaign of the dummy case (module-wide: the tests below only read it), run
+    from inside an unrelated git repository: its provenance must name graflow's commit."""
     from graflow.campaign import run_campaign
 
     out = tmp_path_factory.mktemp("campaign") / "dummy"
     data = tmp_path_factory.mktemp("data")  # empty: no measured data
-    with registered():
+    elsewhere = tmp_path_factory.mktemp("elsewhere")
+    foreign_git_repo(elsewhere)
+    with registered(), pytest.MonkeyPatch.context() as mp:
+        mp.chdir(elsewhere)
         run_campaign([DUMMY], out, data_dir=data)
     return out
 

@@ -5,14 +5,13 @@ from __future__ import annotations
 import csv
 import json
 import re
-import subprocess
 from datetime import datetime
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import DUMMY, DummyDamBreak, registered
+from conftest import DUMMY, DummyDamBreak, graflow_commit, registered
 
 import graflow
 from graflow.campaign import CaseBuildError, UnknownExperimentError, run_campaign
@@ -65,10 +64,15 @@ def test_config_is_canonical_and_complete(campaign_dir):
 def test_provenance(campaign_dir):
     prov = json.loads((campaign_dir / "provenance.json").read_text(encoding="utf-8"))
     assert prov["graflow_version"] == graflow.__version__
-    head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                          cwd=Path(graflow.__file__).parents[1])
-    if head.returncode == 0:
-        assert prov["git_commit"] == head.stdout.strip()
+    # the campaign ran inside an unrelated git repository (campaign_dir): graflow's commit
+    assert prov["git_commit"] == graflow_commit()
+    assert prov["graflow_source"] == str(Path(graflow.__file__).resolve().parent)
+    report = (campaign_dir / "report.md").read_text(encoding="utf-8")
+    if prov["git_commit"] is not None:
+        assert prov["graflow_origin"] == "git checkout"
+        assert f"commit `{prov['git_commit']}`" in report
+    else:
+        assert prov["graflow_origin"].startswith("no git") and "no git" in report
     assert prov["versions"]["numpy"] == np.__version__
     assert prov["versions"]["xarray"] == xr.__version__
     assert set(prov["versions"]) == {"numpy", "numba", "xarray", "netCDF4", "pydantic",

@@ -1,6 +1,8 @@
 """The parts of a work–precision study: knob validation, the Pareto front, the choice of
 the cheapest setting, and the error metrics against a reference."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -12,6 +14,8 @@ from graflow.tradeoff import TradeoffGrid
 from graflow.tradeoff.errors import errors
 from graflow.tradeoff.grid import default_cells, variant
 from graflow.tradeoff.pareto import cheapest_meeting, pareto_mask
+
+SCENES = Path(__file__).resolve().parents[3] / "experiments" / "scenes"
 
 
 @pytest.mark.parametrize("field, value, words", [
@@ -42,7 +46,7 @@ def test_grid_sorts_and_deduplicates_and_enumerates_every_combination():
 def test_variant_changes_only_the_knobs(tmp_path):
     from graflow.schemas import load_scene
 
-    base = load_scene("experiments/scenes/dam_break_wet.yaml")
+    base = load_scene(SCENES / "dam_break_wet.yaml")
     v = variant(base, 77, 0.8, 2.0, "ssp_rk3")
     assert (v.domain.cells, v.numerics.courant, v.numerics.limiter_theta,
             v.numerics.time_integrator) == (77, 0.8, 2.0, "ssp_rk3")
