@@ -27,7 +27,7 @@ from graflow.numerics.mixture_sources import (COULOMB, COUPLED, FIXED_LOAD, bed_
                                               buoyant_weight, cap_packing,
                                               dilatancy_relaxation, feedback_coefficients,
                                               friction_after_basal, friction_before_basal,
-                                              mass_transfer, mix_pure_layers,
+                                              mass_transfer, mix_pure_layers, move_to_fraction,
                                               settle_dilute_mixture)
 from graflow.physics.coupled_friction import coupled_mu_iv_speeds
 from graflow.physics.friction import manning_coefficient
@@ -46,8 +46,8 @@ B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2,
 # bed, the solve's inputs (physics.coupled_friction.coupled_mu_iv_speeds), its scratch and
 # output, and what friction_after_basal needs
 (C_CELL, C_U, C_W, C_ADT, C_X0, C_E1, C_K2Q, C_Q, C_PHI, C_SHEAR, C_S, C_LO, C_HI, C_STATE,
- C_OUT, C_UG, C_UF, C_UW, C_SHARE, C_LOCKED) = range(12, 32)
-N_KF = 32
+ C_OUT, C_PHI1, C_UG, C_UF, C_UW, C_SHARE, C_LOCKED) = range(12, 33)
+N_KF = 33
 from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, cells_around,  # noqa: E402
                                       held_span)
 
@@ -102,7 +102,9 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
     """The basal friction of the ``count`` cells of mode COUPLED stored in the rows C_* of
     ``kf`` (their state before it in ``Uout``), solved together
     (physics.coupled_friction.coupled_mu_iv_speeds), then the rest of their friction and
-    their dilatancy relaxation, as update_stack does for the other cells."""
+    their dilatancy relaxation to the φ^s the solve found at the new speed (what
+    dilatancy_relaxation gives, but for the curvature part of the load, which the solve takes
+    at the velocities before the friction)."""
     for k in range(count):
         j = int(kf[C_CELL, k])
         phi, e1, q, h_sh = feedback_coefficients(Uout[0, j], Uout[4, j], Uout[6, j], p)
@@ -118,7 +120,7 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
                          kf[C_PHI], kf[C_SHEAR], p[P.K3], p[P.PHI_C], p[P.PHI_LO], mu1,
                          mu1 if coulomb else p[P.MIX_P1], p[P.MIX_P2],
                          0.0 if coulomb else 1.0, p[P.PHI_MAX], dt, kf[C_S], kf[C_LO],
-                         kf[C_HI], kf[C_STATE], kf[C_OUT], count)
+                         kf[C_HI], kf[C_STATE], kf[C_OUT], kf[C_PHI1], count)
     for k in range(count):
         j = int(kf[C_CELL, k])
         for r in range(ROWS):
@@ -128,7 +130,10 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
                              math.copysign(kf[C_OUT, k], kf[C_U, k]) + u_wall, kf[C_UW, k],
                              kf[C_SHARE, k], kf[C_LOCKED, k] > 0.5,
                              kf[KF_FLUID, j] if manning else 0.0, u_wall, p)
-        dilatancy_relaxation(e, dt, gc_c[j], kappa_c[j], u_wall, p)
+        # the dilatancy relaxation at the new speed: the solve's (the φ^s its friction
+        # pressure took, as dilatancy_relaxation would give it on a bed without curvature)
+        if kf[C_PHI1, k] != kf[C_PHI, k]:
+            move_to_fraction(e, kf[C_PHI1, k], p[P.PHI_G])
         for r in range(ROWS):
             Uout[r, j] = e[r]
 

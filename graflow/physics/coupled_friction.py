@@ -48,7 +48,7 @@ def _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, 
 def _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
                     i0, rate_terms, phi_max, shear_per_v, relax_dt):
     """One Newton step on g(s) = v + a_dt F(v) − w, safeguarded by bisection of the bracket
-    (lo, hi): ``(s, lo, hi, converged)``, converged once a Newton step is at most
+    (lo, hi): ``(s, lo, hi, converged, φ)``, φ the φ^s of this evaluation; converged once a Newton step is at most
     :data:`NEWTON_TOL` s (a bisection step 1e-14 s) or g = 0. A step that small is taken
     without the bracket test: at the root the bracket's end can be s itself, and the step,
     rounded, would then fall outside it and send the search into bisection. With ``relax_dt`` > 0 φ^s is that after the dilatancy
@@ -61,10 +61,10 @@ def _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_
     g, dg = _friction_residual(s, w, a_dt, load, e1, k3 * (phi - phi_c), k3, k2q, q, phi,
                                phi_c, phi_lo, mu1, dmu, i0, rate_terms)
     if g == 0.0:
-        return s, lo, hi, True
+        return s, lo, hi, True, phi
     step = g / dg if dg > 0.0 else math.inf
     if abs(step) <= NEWTON_TOL * s:  # converged (the bracket may have shrunk onto s)
-        return s - step, lo, hi, True
+        return s - step, lo, hi, True, phi
     if g > 0.0:
         hi = s
     else:
@@ -73,7 +73,7 @@ def _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_
     newton = lo < s_new < hi
     if not newton:
         s_new = 0.5 * (lo + hi)
-    return s_new, lo, hi, abs(s_new - s) <= (NEWTON_TOL if newton else 1e-14) * s_new
+    return s_new, lo, hi, abs(s_new - s) <= (NEWTON_TOL if newton else 1e-14) * s_new, phi
 
 
 @njit(cache=True, error_model="numpy")
@@ -97,27 +97,37 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
     dilatancy relaxation over ``relax_dt`` at the new speed (γ̇ = ``shear_per_v`` v): friction
     and dilatancy as one backward-Euler step in the speed (E and the load are kept at the
     current state); bisection guards the inexact Newton steps."""
+    return _coupled_solve(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, mu2, i0,
+                          rate_terms, phi_max, shear_per_v, relax_dt)[0]
+
+
+@njit(cache=True, error_model="numpy")
+def _coupled_solve(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, mu2, i0,
+                   rate_terms, phi_max, shear_per_v, relax_dt):
+    """(v, φ) of :func:`coupled_mu_iv_speed`: the speed and the relaxed φ^s of the last
+    evaluation (φ^s where the grains stay at rest)."""
     at_rest, s, top = _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo,
                                      mu1, rate_terms)
     if at_rest:
-        return 0.0
-    lo, hi = 0.0, top
+        return 0.0, phi_s
+    lo, hi, phi = 0.0, top, phi_s
     for _ in range(MAX_NEWTON_STEPS):
-        s, lo, hi, done = _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s,
-                                          phi_c, phi_lo, mu1, mu2 - mu1, i0, rate_terms,
-                                          phi_max, shear_per_v, relax_dt)
+        s, lo, hi, done, phi = _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q,
+                                               phi_s, phi_c, phi_lo, mu1, mu2 - mu1, i0,
+                                               rate_terms, phi_max, shear_per_v, relax_dt)
         if done:
             break
-    return min(s * s, w)  # s = √w squared may exceed w by an ulp
+    return min(s * s, w), phi  # s = √w squared may exceed w by an ulp
 
 
 @njit(cache=True, error_model="numpy")
 def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_c, phi_lo,
                          mu1, mu2, i0, rate_terms, phi_max, relax_dt, s, lo, hi, state, out,
-                         count):
+                         out_phi, count):
     """:func:`coupled_mu_iv_speed` for the first ``count`` entries of the arrays ``w`` …
-    ``shear_per_v`` (``a`` = K3 (φ^s − φ^c) from ``phi_s``), into ``out``: the same numbers,
-    bit for bit. The entries take :data:`COUPLED_BATCH_STEPS` Newton steps together, one step
+    ``shear_per_v`` (``a`` = K3 (φ^s − φ^c) from ``phi_s``), into ``out``, and the relaxed
+    φ^s of each entry's last evaluation into ``out_phi`` (:func:`_coupled_solve`; within
+    NEWTON_TOL of the final speed): the same numbers, bit for bit. The entries take :data:`COUPLED_BATCH_STEPS` Newton steps together, one step
     of all of them at a time (the scalar solve is a chain of square roots, divisions and an
     exponential that one cell at a time leaves the processor waiting on); the entries still
     unconverged are redone by the scalar solve. ``s``, ``lo``, ``hi``, ``state``: scratch of
@@ -128,11 +138,12 @@ def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_
                                               k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k],
                                               phi_s[k], phi_c, phi_lo, mu1, rate_terms)
         lo[k] = 0.0
+        out_phi[k] = phi_s[k]
         state[k] = 1.0 if at_rest else 0.0
     for _ in range(COUPLED_BATCH_STEPS):
         for k in range(count):
             if state[k] == 0.0:
-                s[k], lo[k], hi[k], done = _coupled_newton(
+                s[k], lo[k], hi[k], done, out_phi[k] = _coupled_newton(
                     s[k], lo[k], hi[k], w[k], a_dt[k], load[k], e1[k], k3, k2q[k], q[k],
                     phi_s[k], phi_c, phi_lo, mu1, dmu, i0, rate_terms, phi_max,
                     shear_per_v[k], relax_dt)
@@ -144,7 +155,8 @@ def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_
         elif state[k] == 2.0:
             out[k] = min(s[k] * s[k], w[k])
         else:
-            out[k] = coupled_mu_iv_speed(w[k], a_dt[k], load[k], e1[k],
-                                         k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k], phi_s[k],
-                                         phi_c, phi_lo, mu1, mu2, i0, rate_terms, phi_max,
-                                         shear_per_v[k], relax_dt)
+            out[k], out_phi[k] = _coupled_solve(w[k], a_dt[k], load[k], e1[k],
+                                                k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k],
+                                                phi_s[k], phi_c, phi_lo, mu1, mu2, i0,
+                                                rate_terms, phi_max, shear_per_v[k],
+                                                relax_dt)

@@ -109,7 +109,9 @@ def relaxed_volume_fraction(phi0, phi_star, rate, dt):
     # as φ0 + δ, δ = φ0 (φ* − φ0)(1 − e)/(φ0 + (φ* − φ0) e): δ has the sign of φ* − φ0
     # exactly, so round-off never moves the mixture the wrong way
     gap = phi_star - phi0
-    return phi0 + phi0 * gap * (1.0 - decay) / (phi0 + gap * decay)
+    phi = phi0 + phi0 * gap * (1.0 - decay) / (phi0 + gap * decay)
+    # where the decay is complete the sum can round one ulp past φ*
+    return min(phi, phi_star) if gap > 0.0 else max(phi, phi_star)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from graflow.physics.coupled_friction import (COUPLED_BATCH_STEPS, coupled_mu_iv_speed,
-                                              coupled_mu_iv_speeds)
+from graflow.physics.coupled_friction import (COUPLED_BATCH_STEPS, _coupled_solve,
+                                              coupled_mu_iv_speed, coupled_mu_iv_speeds)
 
 ETA, PHI_C, PHI_LO, K2, K3 = 0.02, 0.585, 0.4, 25.0, 4.09
 MU1, MU2, I0, PHI_MAX = 0.34, 0.7, 0.005, 0.675
@@ -20,13 +20,18 @@ def _batch(cells, rate_terms, relax_dt):
     n = len(cells)
     w, a_dt, load, e1, h_shear, phi = (np.array(c, dtype=float) for c in zip(*cells))
     q = 3 * ETA / h_shear
-    out, scratch = np.empty(n), [np.empty(n) for _ in range(4)]
+    out, out_phi, scratch = np.empty(n), np.empty(n), [np.empty(n) for _ in range(4)]
     coupled_mu_iv_speeds(w, a_dt, load, e1, K2 * q, q, phi, 3.0 / h_shear, K3, PHI_C, PHI_LO,
-                         MU1, MU2, I0, rate_terms, PHI_MAX, relax_dt, *scratch, out, n)
+                         MU1, MU2, I0, rate_terms, PHI_MAX, relax_dt, *scratch, out, out_phi, n)
     scalar = np.array([coupled_mu_iv_speed(w[k], a_dt[k], load[k], e1[k],
                                            K3 * (phi[k] - PHI_C), K3, K2 * q[k], q[k], phi[k],
                                            PHI_C, PHI_LO, MU1, MU2, I0, rate_terms, PHI_MAX,
                                            3.0 / h_shear[k], relax_dt) for k in range(n)])
+    phi1 = np.array([_coupled_solve(w[k], a_dt[k], load[k], e1[k], K3 * (phi[k] - PHI_C), K3,
+                                    K2 * q[k], q[k], phi[k], PHI_C, PHI_LO, MU1, MU2, I0,
+                                    rate_terms, PHI_MAX, 3.0 / h_shear[k], relax_dt)[1]
+                     for k in range(n)])
+    assert np.array_equal(out_phi, phi1)  # the relaxed φ^s the stepper applies, too
     return out, scalar, scratch[3]
 
 
