@@ -14,19 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: graflow's times are elapsed simulated seconds since the release (t = 0): a duration,
-#: not a date, so the units are plain seconds with no reference date (and the time
-#: variables carry no ``calendar``, ``standard_name`` or ``axis``, which CF reserves for
-#: reference times).  Plain ``"s"`` because xarray decodes it neither into dates (as any
-#: ``since``) nor into timedeltas (as ``"seconds"`` can be): see docs/output-format.md.
-TIME_UNITS = "s"
-#: the units graflow wrote before: a CF reference time with a nominal epoch at the release
-#: (t seconds after 1970-01-01 00:00:00 meant t seconds after the release);
-#: :func:`graflow.io.open_run` still reads them (:func:`graflow.io.netcdf.upgrade_times`)
-LEGACY_TIME_UNITS = "s since 1970-01-01 00:00:00"
-#: the description of every time variable
-_TIME_DESCRIPTION = ("elapsed simulated time since the release (t = 0): a duration, not a "
-                     "date (no reference date, no calendar)")
+#: CF requires a reference epoch on every time coordinate; graflow's time is elapsed
+#: simulated time, so the epoch is nominal.  Read with ``decode_times=False``
+#: (:func:`graflow.io.open_run` does) to get plain seconds.
+TIME_UNITS = "s since 1970-01-01 00:00:00"
 
 
 @dataclass(frozen=True)
@@ -108,8 +99,11 @@ _ROWS: list[VariableSpec] = [
     VariableSpec("x", "m", "distance along the bed", X, symbol="x",
                  description="bed-following coordinate of the cell centres",
                  attrs=(("axis", "X"),)),
-    VariableSpec("time", TIME_UNITS, "simulated time since release", ("time",),
-                 symbol="t", location="time", description=_TIME_DESCRIPTION),
+    VariableSpec("time", TIME_UNITS, "simulated time", ("time",), standard_name="time",
+                 symbol="t", location="time",
+                 description="elapsed simulated time; the reference epoch is nominal",
+                 attrs=(("axis", "T"), ("calendar", "standard"),
+                        ("units_metadata", "leap_seconds: none"))),
     # --- static bed geometry (x) ----------------------------------------------------
     VariableSpec("bed_inclination", "radian", "bed inclination", X, symbol="ζ",
                  description="local downslope inclination of the bed, positive "
@@ -222,8 +216,11 @@ _ROWS += [
                  location="station", attrs=(("cf_role", "timeseries_id"),), dtype="str"),
     VariableSpec("station_x", "m", "gauge station distance along the bed", ("station",),
                  symbol="x", location="station"),
-    VariableSpec("gauge_time", TIME_UNITS, "gauge sampling time since release",
-                 ("gauge_time",), symbol="t", location="time", description=_TIME_DESCRIPTION),
+    VariableSpec("gauge_time", TIME_UNITS, "gauge sampling time", ("gauge_time",),
+                 standard_name="time", symbol="t", location="time",
+                 description="elapsed simulated time; the reference epoch is nominal",
+                 attrs=(("axis", "T"), ("calendar", "standard"),
+                        ("units_metadata", "leap_seconds: none"))),
 ]
 
 VARIABLES: dict[str, VariableSpec] = {spec.name: spec for spec in _ROWS}
@@ -266,47 +263,12 @@ _INTRO = """\
   `graflow_status` (`completed` or `failed`), `graflow_steps`, `graflow_wall_time_s`
   and, for a failed run, `graflow_failure`.
 
+Times are elapsed simulated seconds; CF requires a reference epoch, so the units are
+`s since 1970-01-01 00:00:00` with a nominal epoch. Open with
+`xarray.open_dataset(path, decode_times=False)` or `graflow.io.open_run(path)`.
+
 The upward bed normal is (sin ζ, cos ζ), so a surface at height H above the bed lies at
 (X + H sin ζ, Z + H cos ζ) in the horizontal/vertical frame.
-
-## Time
-
-`time` and `gauge_time` are elapsed simulated seconds since the release (t = 0), stored
-as a duration: `units = "s"`, no reference date, no `calendar`, no `standard_name`, no
-`axis`. `xarray.open_dataset(path)` with its default arguments therefore gives float
-seconds, the same values and attributes as the dataset `graflow.simulate` returns, and
-`ds.sel(time=0.5)` works; there is no reference date for a viewer to turn into dates.
-`graflow.io.open_run(path)` reads the same, and still reads files written by graflow
-before this choice (units `s since 1970-01-01 00:00:00`, a nominal epoch at the release):
-their times are upgraded to the form above, values unchanged.
-
-Why this encoding, and not one of the alternatives (each tried with xarray and the IOOS
-compliance checker, `cchecker.py --test cf:1.11`):
-
-* a CF reference time (`s since <date>`, what graflow wrote before): xarray decodes every
-  `units` containing `since` into dates, so a nominal epoch gives timestamps in 1970 and
-  `.sel(time=0.5)` raises KeyError;
-* a reference time with CF-1.11's `calendar = "none"` (a time axis without a calendar,
-  CF §4.4.1): valid CF, but xarray cannot decode that calendar, so a default
-  `xarray.open_dataset` fails with ValueError;
-* a timedelta (`units = "seconds"`): xarray reads it as `timedelta64` (always where the
-  variable has xarray's `dtype` attribute, and by default in older xarray releases;
-  graflow supports xarray >= 2024.1), on which `.sel(time=0.5)` raises KeyError (a float
-  label is not a timedelta);
-* plain `s` is a valid UDUNITS duration that xarray decodes neither into dates nor into
-  timedeltas (its timedelta units are the spelled-out `seconds`, `days`, ...), so it
-  reads as float seconds with default arguments and with `decode_timedelta=True` alike.
-
-The price is paid in CF's time-coordinate rules: CF-1.11 §4.4 defines a time coordinate as
-a reference time, whose `units` must contain a reference date, and `standard_name = "time"`
-and `axis = "T"` declare one, so a duration may carry neither. The IOOS compliance
-checker (6.1) reports one error on the root group, its §5.1 check that a dimension *named*
-`time` has a coordinate with `standard_name = "time"` (a check on the dimension's name,
-which CF does not make: CF §1.3 calls a dimension a time dimension by its coordinate, not
-by its name), and one warning on the gauges group: without a reference time it does not
-recognise the `timeSeries` discrete sampling geometry.
-
-## Variables
 
 """
 

@@ -55,8 +55,7 @@ def _compare(mx: np.ndarray, my: np.ndarray, cx: np.ndarray, cy: np.ndarray) -> 
 
 
 def _seconds(values) -> np.ndarray:
-    """Times as float seconds (graflow's are; a file of an older graflow opened with plain
-    xarray has its times decoded into dates from the nominal 1970 epoch)."""
+    """Times as float seconds (decoded CF times count from the nominal 1970 epoch)."""
     values = np.asarray(values)
     if np.issubdtype(values.dtype, np.datetime64):
         values = values - np.datetime64("1970-01-01")

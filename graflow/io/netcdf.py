@@ -16,7 +16,7 @@ import netCDF4
 import numpy as np
 import xarray as xr
 
-from graflow.variables import FILL_VALUE, LEGACY_TIME_UNITS, VARIABLES
+from graflow.variables import FILL_VALUE, VARIABLES
 
 ENGINE = "netcdf4"
 FORMAT = "NETCDF4"
@@ -93,38 +93,14 @@ def write_netcdf(
     return target
 
 
-#: the time variables (elapsed seconds since the release, units graflow.variables.TIME_UNITS)
-TIME_VARIABLES = tuple(n for n, s in VARIABLES.items() if s.location == "time")
-
-
-def upgrade_times(ds: xr.Dataset) -> xr.Dataset:
-    """``ds`` with the time variables of an older graflow file in today's form.
-
-    Files written before the plain-seconds encoding have ``units = LEGACY_TIME_UNITS``, a
-    CF reference time whose nominal epoch is the release, so their raw values (read with
-    ``decode_times=False``) already are the elapsed seconds: only the attributes are
-    replaced by the table's.  Time variables in any other units are left as they are.
-    """
-    out = ds.copy()  # new variables (attributes copied), same data
-    for name in TIME_VARIABLES:
-        if name in out.variables and out[name].attrs.get("units") == LEGACY_TIME_UNITS:
-            out.variables[name].attrs = VARIABLES[name].cf_attrs()
-    return out
-
-
 def _load(path: Path, group: str | None) -> xr.Dataset:
-    # raw times: graflow's are plain seconds (not decoded by xarray anyway), and legacy
-    # files' nominal-epoch reference times must not become 1970 dates
     with xr.open_dataset(path, engine=ENGINE, group=group, decode_times=False,
                          decode_timedelta=False) as ds:
-        return upgrade_times(ds.load())
+        return ds.load()
 
 
 def open_run(path: str | os.PathLike) -> tuple[xr.Dataset, xr.Dataset | None]:
     """Read a graflow file fully into memory: ``(main, gauges or None)``; the file is closed.
-
-    Times are float seconds since the release, also from files of older graflow versions
-    (:func:`upgrade_times`).
 
     Raises :class:`FileNotFoundError` for a missing file and :class:`OSError` for one
     that is not a readable NetCDF file.

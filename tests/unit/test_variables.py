@@ -12,20 +12,11 @@ import pytest
 from graflow import result as result_mod
 import numpy as np
 
-from graflow.variables import (
-    FLOW_REGIMES,
-    LAYERS,
-    LEGACY_TIME_UNITS,
-    TX,
-    VARIABLES,
-    VariableSpec,
-    markdown_table,
-)
+from graflow.variables import FLOW_REGIMES, LAYERS, TX, VARIABLES, VariableSpec, markdown_table
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "output-format.md"
 #: standard names graflow may use: those the CF standard-name table really has and fit
-#: (none at present: "time" would declare a reference time, see test_times_are_plain_...)
-ALLOWED_STANDARD_NAMES: set[str] = set()
+ALLOWED_STANDARD_NAMES = {"time"}
 
 
 @pytest.mark.parametrize("name", list(VARIABLES))
@@ -48,22 +39,11 @@ def test_spec_is_frozen():
         VARIABLES["x"].units = "km"  # type: ignore[misc]
 
 
-def test_times_are_plain_seconds_without_reference_time_attributes():
-    # elapsed seconds since the release: a duration, not a CF reference time (see
-    # docs/output-format.md, "Time")
+def test_time_units_are_cf_time_units():
     for name in ("time", "gauge_time"):
-        spec = VARIABLES[name]
-        unit = cf_units.Unit(spec.units)
-        assert spec.units == "s" and not unit.is_time_reference()
-        assert unit.convert(1.0, cf_units.Unit("s")) == 1.0
-        assert set(spec.cf_attrs()) == {"long_name", "units", "comment"}, name
-        assert spec.standard_name is None and spec.location == "time"
-
-
-def test_the_legacy_time_units_are_the_nominal_epoch_reference_time():
-    unit = cf_units.Unit(LEGACY_TIME_UNITS)
-    assert unit.is_time_reference()
-    assert unit.convert(1.0, cf_units.Unit("s since 1970-01-01")) == 1.0
+        unit = cf_units.Unit(VARIABLES[name].units)
+        assert unit.is_time_reference()
+        assert unit.convert(1.0, cf_units.Unit("s since 1970-01-01")) == 1.0
 
 
 def test_static_fields_match_the_run_result():
@@ -82,7 +62,7 @@ def test_every_layer_has_a_thickness_and_top_surfaces():
 def test_cf_attrs_only_hold_set_values():
     spec = VariableSpec("q", "1", "a quantity", ("x",))
     assert spec.cf_attrs() == {"long_name": "a quantity", "units": "1"}
-    assert "standard_name" not in VARIABLES["time"].cf_attrs()
+    assert VARIABLES["time"].cf_attrs()["standard_name"] == "time"
     assert VARIABLES["x"].cf_attrs()["axis"] == "X"
 
 
