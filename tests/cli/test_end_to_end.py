@@ -45,7 +45,13 @@ def test_real_output_passes_cf_checker(tmp_path):
     report = tmp_path / "report.json"
     _, errors = ComplianceChecker.run_checker(str(out), ["cf:1.11"], 0, "normal",
                                              output_filename=str(report), output_format="json")
-    assert not errors, report.read_text()
+    assert not errors, report.read_text()  # the checker itself ran without an exception
+    # and found no error: every high-priority check scores full marks (the CLI's "errors")
+    import json
+
+    result = next(iter(json.loads(report.read_text()).values()))
+    failed = [c["name"] for c in result["high_priorities"] if c["value"][0] < c["value"][1]]
+    assert failed == [], failed
 
 
 def test_failing_run_exits_3_and_keeps_good_states(tmp_path):
