@@ -9,13 +9,14 @@ output file is still written, up to the last good state).
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
+from rich.markup import escape
 
 from graflow._version import __version__
+from graflow.display import Display
 
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
@@ -49,50 +50,14 @@ def main(
     """Depth-averaged grain-fluid flow simulations with CF-NetCDF output."""
 
 
-class _Progress:
-    """The solver's progress callback, drawing a rich progress bar."""
-
-    def __init__(self, quiet: bool) -> None:
-        self.quiet = quiet
-        self.progress = None
-        self.task = None
-        self.start = time.perf_counter()
-
-    def __enter__(self) -> "_Progress":
-        if not self.quiet:
-            from rich.progress import (BarColumn, Progress, TextColumn,
-                                       TimeElapsedColumn, TimeRemainingColumn)
-            self.progress = Progress(
-                TextColumn("[bold]simulating"), BarColumn(),
-                TextColumn("t = {task.completed:.4g} / {task.total:.4g} s"),
-                TextColumn("{task.fields[rate]:.0f} steps/s"),
-                TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
-                console=None, transient=False,
-            )
-            self.progress.start()
-        return self
-
-    def __call__(self, t: float, end_time: float, steps: int) -> None:
-        if self.progress is None:
-            return
-        rate = steps / max(time.perf_counter() - self.start, 1e-9)
-        if self.task is None:
-            self.task = self.progress.add_task("run", total=float(end_time), rate=rate)
-        self.progress.update(self.task, completed=min(float(t), float(end_time)),
-                             total=float(end_time), rate=rate)
-
-    def __exit__(self, *exc) -> None:
-        if self.progress is not None:
-            self.progress.stop()
-
-
 @app.command()
 def run(
-    scene: Annotated[Path, typer.Argument(help="Scene file (YAML or JSON).")],
+    scene: Annotated[Path, typer.Argument(help="Scene file (YAML, TOML or JSON).")],
     output: Annotated[Optional[Path], typer.Option(  # noqa: UP007
-        "--output", "-o", help="Output NetCDF file [default: SCENE with suffix .nc].")
-    ] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+        "--output", "-o", help="Output NetCDF file.",
+        show_default="SCENE with suffix .nc")] = None,
+    quiet: Annotated[bool, typer.Option(
+        "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
 ) -> None:
     """Run SCENE and write the CF-NetCDF output."""
     from graflow.schemas import SceneError, load_scene
@@ -113,8 +78,9 @@ def run(
     from graflow.io import gauge_dataset, to_dataset, write_netcdf
 
     try:
-        with _Progress(quiet) as progress:
-            result = solver.run(scene_obj, progress=progress)
+        with Display(quiet) as display:
+            display.compiling([scene_obj])
+            result = solver.run(scene_obj, progress=display.run_callback(scene.stem))
     except solver.UnsupportedSceneError as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     write_netcdf(out, to_dataset(result), gauge_dataset(result))
@@ -123,17 +89,15 @@ def run(
         typer.echo(f"run failed: {message}", err=True)
         typer.echo(f"wrote {out} (up to the last good state)", err=True)
         raise typer.Exit(EXIT_RUN_FAILED)
-    if not quiet:
-        typer.echo(f"wrote {out} ({result.steps} steps, {result.wall_time:.3g} s wall time)")
+    typer.echo(f"wrote {out} ({result.steps} steps, {result.wall_time:.3g} s wall time)")
 
 
 @app.command()
 def plot(
     path: Annotated[Path, typer.Argument(help="A graflow NetCDF output file.")],
     out_dir: Annotated[Optional[Path], typer.Option(  # noqa: UP007
-        "--out-dir", "-d", help="Directory for the images [default: PATH without "
-                                "suffix + '_plots'].")
-    ] = None,
+        "--out-dir", "-d", help="Directory for the images.",
+        show_default="PATH without suffix + '_plots'")] = None,
     animate: Annotated[bool, typer.Option("--animate", help="Also write a GIF.")] = False,
 ) -> None:
     """Plot profiles (PNG) and optionally an animation (GIF) of a run."""
@@ -186,40 +150,9 @@ def variables(
 
     table = Table("name", "dims", "units", "symbol", "long_name", "standard_name")
     for s in VARIABLES.values():
-        table.add_row(s.name, f"({', '.join(s.dims)})", s.units, s.symbol, s.long_name,
-                      s.standard_name or "")
+        table.add_row(*(escape(v) for v in (s.name, f"({', '.join(s.dims)})", s.units,
+                                            s.symbol, s.long_name, s.standard_name or "")))
     Console(width=200).print(table)
-
-
-class _CampaignProgress:
-    """Progress of a campaign: one rich progress bar per run ("case/run")."""
-
-    def __init__(self, quiet: bool) -> None:
-        self.quiet = quiet
-        self.progress = None
-        self.tasks: dict[str, int] = {}
-
-    def __enter__(self) -> "_CampaignProgress":
-        if not self.quiet:
-            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-            self.progress = Progress(
-                TextColumn("[bold]{task.description}"), BarColumn(),
-                TextColumn("t = {task.completed:.4g} / {task.total:.4g} s"),
-                TextColumn("{task.fields[steps]} steps"), TimeElapsedColumn())
-            self.progress.start()
-        return self
-
-    def __call__(self, label: str, t: float, end_time: float, steps: int) -> None:
-        if self.progress is None:
-            return
-        if label not in self.tasks:
-            self.tasks[label] = self.progress.add_task(label, total=float(end_time), steps=0)
-        self.progress.update(self.tasks[label], completed=min(float(t), float(end_time)),
-                             total=float(end_time), steps=steps)
-
-    def __exit__(self, *exc) -> None:
-        if self.progress is not None:
-            self.progress.stop()
 
 
 @app.command()
@@ -237,7 +170,8 @@ def experiment(
         "--data-dir", help="Measured data, one folder per case.")] = Path("data"),
     list_: Annotated[bool, typer.Option(
         "--list", help="List the experiments and aliases, then exit.")] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    quiet: Annotated[bool, typer.Option(
+        "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
     resolution_check: Annotated[bool, typer.Option(
         "--resolution-check/--no-resolution-check",
         help="Also run every case at twice its resolution and report the change.")] = True,
@@ -259,10 +193,15 @@ def experiment(
             raise _error("name at least one experiment (graflow experiment --list); known: "
                          + ", ".join(campaign.known_names()), EXIT_BAD_INPUT)
         directory = out if out is not None else campaign.default_out_dir(names)
-        with _CampaignProgress(quiet) as progress:
+        with Display(quiet) as display:
+            if not quiet:
+                display.compiling(scene for b in campaign.build_cases(names, cells)
+                                  for scene in b.scenes.values())
             # builds every case and scene before it writes anything
             campaign.run_campaign(names, directory, cells=cells, data_dir=data_dir,
-                                  progress=progress, resolution_check=resolution_check)
+                                  progress=display.simulation,
+                                  phase_progress=display.count,
+                                  resolution_check=resolution_check)
     except campaign.CampaignInputError as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     failed = campaign.failed_runs(directory)
@@ -271,8 +210,7 @@ def experiment(
                    err=True)
         typer.echo(f"wrote {directory} (see {directory / 'report.md'})", err=True)
         raise typer.Exit(EXIT_RUN_FAILED)
-    if not quiet:
-        typer.echo(f"wrote {directory} (report: {directory / 'report.md'})")
+    typer.echo(f"wrote {directory} (report: {directory / 'report.md'})")
 
 
 def _floats(text: str | None, name: str, kind=float) -> tuple | None:
@@ -293,7 +231,8 @@ def tradeoff(
     run: Annotated[Optional[str], typer.Option(  # noqa: UP007
         "--run", help="Which run of the case (default: its first).")] = None,
     out: Annotated[Optional[Path], typer.Option(  # noqa: UP007
-        "--out", "-o", help="Study directory (default: tradeoffs/CASE[-RUN]).")] = None,
+        "--out", "-o", help="Study directory (default: tradeoffs/CASE-RUN, or "
+                            "tradeoffs/STEM for a scene file).")] = None,
     cells: Annotated[Optional[str], typer.Option(  # noqa: UP007
         "--cells", help="Comma-separated cell counts (default: N/4, N/2, N of the scene).")
     ] = None,
@@ -319,7 +258,8 @@ def tradeoff(
                                "this.")] = None,
     repeat: Annotated[int, typer.Option(
         "--repeat", help="Time each run as the best of this many.")] = 1,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress output.")] = False,
+    quiet: Annotated[bool, typer.Option(
+        "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
 ) -> None:
     """Measure the speed–accuracy trade of a case over cells × Courant × θ × integrator."""
     from pydantic import ValidationError
@@ -345,15 +285,25 @@ def tradeoff(
         raise _error(problems.replace("Value error, ", ""), EXIT_BAD_INPUT) from None
     directory = out if out is not None else Path("tradeoffs") / label.replace("/", "-")
 
-    def progress(text: str, done: int, total: int) -> None:
-        if not quiet:
-            typer.echo(f"[{done}/{total}] {text}", err=True)
-
     try:
-        summary = study.run_tradeoff(
-            target, directory, grid, run=run, reference_cells=reference_cells,
-            reference_courant=reference_courant, reference_integrator=reference_integrator,
-            metric=metric, target_error=target_error, repeat=repeat, progress=progress)
+        with Display(quiet) as display:
+            display.compiling([scene])
+
+            def progress(text: str, done: int, total: int) -> None:
+                if text == "reference":  # its own bar, from reference_progress
+                    return
+                if text == "plots":
+                    display.count("plot and report", done, total)
+                else:
+                    display.count("timed runs", done, total,
+                                  "" if text == "done" else text)
+
+            summary = study.run_tradeoff(
+                target, directory, grid, run=run, reference_cells=reference_cells,
+                reference_courant=reference_courant,
+                reference_integrator=reference_integrator, metric=metric,
+                target_error=target_error, repeat=repeat, progress=progress,
+                reference_progress=display.run_callback("reference"))
     except study.TradeoffInputError as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     except RuntimeError as exc:

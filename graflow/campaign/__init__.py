@@ -65,6 +65,8 @@ __all__ = [
 
 #: progress(label "case/run", simulated time, end time, steps)
 CampaignProgress = Callable[[str, float, float, int], None]
+#: phase_progress(label "case/plots", done, total): the work after a case's runs
+PhaseProgress = Callable[[str, int, int], None]
 
 
 def default_out_dir(names: Sequence[str]) -> Path:
@@ -130,7 +132,8 @@ def _run_one(scene, label: str, progress: CampaignProgress | None):
 def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = None,
                  data_dir: str | Path = Path("data"),
                  progress: CampaignProgress | None = None,
-                 resolution_check: bool = True) -> Path:
+                 resolution_check: bool = True,
+                 phase_progress: PhaseProgress | None = None) -> Path:
     """Run the experiments ``names`` (case names or aliases) into ``out_dir``; returns it.
 
     ``cells`` overrides each case's default resolution; measured curves are looked up in
@@ -138,7 +141,8 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
     resolution and the change of its results is reported beside its error against the
     measurements (graflow.campaign.resolution). Raises :class:`CampaignInputError` (unknown name, case or scene that
     does not build) before anything is written. A run that blows up is written up to its last
-    good state and reported (status ``failed``); see :func:`failed_runs`.
+    good state and reported (status ``failed``); see :func:`failed_runs`. ``progress``
+    follows each run, ``phase_progress`` the plots written after each case's runs.
     """
     from graflow.io import gauge_dataset, to_dataset, write_netcdf
 
@@ -192,7 +196,9 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
             case_rows += _sensitivity(b, results, progress)
         comp, data_info = comparison_rows(b.name, b.case, results, gauges, data)
         case_rows += comp
-        for run, ds in results.items():
+        if phase_progress is not None and results:
+            phase_progress(f"{b.name}/plots", 0, len(results))
+        for done, (run, ds) in enumerate(results.items(), start=1):
             case_rows += conservation_rows(b.name, run, ds)
             case_rows += pore_pressure_rows(b.name, run, ds)
             measured = [c for r, c in data_info["curves"]
@@ -203,6 +209,8 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
             except (ValueError, OSError) as exc:  # a plot is not worth the campaign
                 runs[run]["output_error"] = "; ".join(filter(None, (
                     runs[run]["output_error"], f"plots: {type(exc).__name__}: {exc}")))
+            if phase_progress is not None:
+                phase_progress(f"{b.name}/plots", done, len(results))
         for run, info in runs.items():
             if info["status"] != "completed" or info["output_error"]:
                 case_rows.append({c: "" for c in COLUMNS} | {

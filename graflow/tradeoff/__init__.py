@@ -31,6 +31,7 @@ from graflow.tradeoff.pareto import cheapest_meeting, pareto_mask
 __all__ = ["METRICS", "TradeoffGrid", "TradeoffInputError", "resolve_target", "run_tradeoff"]
 
 Progress = Callable[[str, int, int], None]  # (label, done, total)
+RunProgress = Callable[[float, float, int], None]  # solver.run's (t, end time, steps)
 
 
 class TradeoffInputError(ValueError):
@@ -79,9 +80,11 @@ def _datasets(result):
     return to_datasets(result)
 
 
-def _reference(scene, path: Path, progress: Progress | None):
+def _reference(scene, path: Path, progress: Progress | None,
+               run_progress: RunProgress | None = None):
     """The reference run's datasets: read from ``path`` when it holds this exact scene,
-    else run and written there. Returns ``(datasets, reused)``."""
+    else run (``run_progress`` following it) and written there. Returns
+    ``(datasets, reused)``."""
     from graflow.io import open_run, write_netcdf
     from graflow.solver import run
 
@@ -92,7 +95,7 @@ def _reference(scene, path: Path, progress: Progress | None):
             return (main, gauges), True
     if progress:
         progress("reference", 0, 1)
-    result = run(scene)
+    result = run(scene, progress=run_progress)
     if result.status != "completed":
         raise RuntimeError(f"the reference run failed: {result.failure.message}")
     main, gauges = _datasets(result)
@@ -124,8 +127,13 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
                  run: str | None = None, reference_cells: int | None = None,
                  reference_courant: float = 0.2, reference_integrator: str = "ssp_rk3",
                  metric: str = "profile_rms", target_error: float | None = None,
-                 repeat: int = 1, progress: Progress | None = None) -> dict:
-    """Run the study into ``out_dir`` and return its summary (also in tradeoff.json)."""
+                 repeat: int = 1, progress: Progress | None = None,
+                 reference_progress: RunProgress | None = None) -> dict:
+    """Run the study into ``out_dir`` and return its summary (also in tradeoff.json).
+
+    ``progress(label, done, total)`` is told of the reference (``"reference"``), of each
+    timed run (its setting, then ``"done"``) and of the plot and report (``"plots"``);
+    ``reference_progress`` follows the reference run (the timed runs go untracked)."""
     from graflow.campaign.files import write_json, write_text
     from graflow.campaign.provenance import environment
     from graflow.schemas import SceneError
@@ -154,7 +162,8 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
         raise TradeoffInputError(f"a grid setting gives an invalid scene: {exc}") from None
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    reference, reused = _reference(ref_scene, out / "reference.nc", progress)
+    reference, reused = _reference(ref_scene, out / "reference.nc", progress,
+                                   reference_progress)
     solve(scenes[0][2])  # numba compilation (or cache load) outside the timed runs
     shape = grid.shape()
     table = {k: np.full(shape, np.nan) for k in ("wall_time", *METRICS)}
@@ -207,6 +216,10 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
 
     write_netcdf(out / "tradeoff.nc", ds)
     write_json(out / "tradeoff.json", summary | {"runs": output.to_json(ds)})
+    if progress:
+        progress("plots", 0, 1)
     output.plot(ds, metric, out / "work_precision.png", target_error, recommendation)
     write_text(out / "report.md", output.report(ds, metric, summary))
+    if progress:
+        progress("plots", 1, 1)
     return summary

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import json
 
-from conftest import DUMMY, DummyDamBreak, write_gauge_curve
+from typing import ClassVar
+
+from conftest import DUMMY, DummyDamBreak, registered, write_gauge_curve
 from typer.testing import CliRunner
 
+from graflow import kernel_cache
 from graflow.cli import app
 from graflow.io import open_run
 
@@ -81,7 +84,8 @@ def test_end_to_end_out_and_quiet(dummy_case, tmp_path):
     res = runner.invoke(app, ["experiment", DUMMY, "--out", str(out), "--quiet",
                               "--data-dir", str(tmp_path / "nodata")])
     assert res.exit_code == 0, res.output
-    assert res.output == ""
+    assert res.stderr == ""  # no progress
+    assert res.stdout == f"wrote {out} (report: {out / 'report.md'})\n"  # the summary stays
     for name in ("config.json", "provenance.json", "metrics.json", "metrics.csv", "report.md"):
         assert (out / name).is_file()
     assert "no measured data" in (out / "report.md").read_text()
@@ -97,3 +101,34 @@ def test_failed_run_exits_3(dummy_case, tmp_path, monkeypatch):
     res = runner.invoke(app, ["experiment", DUMMY, "--out", str(tmp_path / "c"), "--quiet"])
     assert res.exit_code == 3, res.output
     assert f"{DUMMY}/deep" in res.output and (tmp_path / "c" / "report.md").is_file()
+
+
+class BracketedDummy(DummyDamBreak):
+    """The dummy with sensitivities whose labels hold square brackets, like the real cases'
+    ``dry[bend radius 0.25 m]`` and ``saturated[uniform 1 m headbox]``."""
+
+    name: ClassVar[str] = "dummy-bracketed"
+
+    def sensitivities(self) -> dict[str, dict]:
+        return {"bend radius 0.25 m": {"upstream_depth": 0.9},
+                "uniform 1 m headbox": {"upstream_depth": 0.8}}
+
+
+def test_progress_shows_bracketed_labels_and_the_plots(tmp_path, monkeypatch):
+    monkeypatch.setattr(kernel_cache, "will_compile", lambda scenes: True)
+    out = tmp_path / "c"
+    with registered(BracketedDummy):
+        res = runner.invoke(app, ["experiment", BracketedDummy.name, "--cells", "20",
+                                  "--out", str(out), "--data-dir", str(tmp_path)],
+                            env={"COLUMNS": "250"})
+    assert res.exit_code == 0, res.output
+    err = res.stderr
+    name = BracketedDummy.name
+    for label in (f"{name}/deep", f"{name}/shallow@2x", f"{name}/deep[bend radius 0.25 m]",
+                  f"{name}/shallow[uniform 1 m headbox]", f"{name}/plots"):
+        assert label in err, label
+    assert "2/2" in err  # the plots, counted
+    assert "t = 0.05 / 0.05 s" in err and "left" in err  # the runs, in the shared style
+    assert err.startswith(kernel_cache.MESSAGE)  # the notice, before any bar
+    assert kernel_cache.MESSAGE not in res.stdout
+    assert res.stdout == f"wrote {out} (report: {out / 'report.md'})\n"

@@ -217,10 +217,13 @@ def test_gauge_output_error_keeps_the_main_output(dummy_case, tmp_path, monkeypa
 
 
 def test_progress_callback_sees_every_run(dummy_case, tmp_path):
-    seen = set()
+    seen, phases = set(), []
     run_campaign([DUMMY], tmp_path / "c", data_dir=tmp_path,
-                 progress=lambda label, t, end, steps: seen.add((label, end)))
+                 progress=lambda label, t, end, steps: seen.add((label, end)),
+                 phase_progress=lambda label, done, total: phases.append((label, done, total)))
     assert seen >= {(f"{DUMMY}/deep", 0.05), (f"{DUMMY}/shallow", 0.05)}
+    # the plots after the runs: announced before the first, counted after each
+    assert phases == [(f"{DUMMY}/plots", k, 2) for k in range(3)]
 
 
 class FailingDummy(DummyDamBreak):

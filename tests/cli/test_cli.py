@@ -111,11 +111,14 @@ def test_run_writes_the_netcdf(tmp_path, fake_run):
     assert "wrote" in res.output
 
 
-def test_run_quiet_prints_nothing(tmp_path, fake_run):
+def test_run_quiet_prints_only_the_summary(tmp_path, fake_run):
     scene = tmp_path / "scene.yaml"
     scene.write_text("title: ok\n")
     res = runner.invoke(app, ["run", str(scene), "-o", str(tmp_path / "o.nc"), "--quiet"])
-    assert res.exit_code == 0 and res.output == ""
+    assert res.exit_code == 0, res.output
+    assert res.stderr == ""  # no progress, no notice
+    line, = res.stdout.splitlines()
+    assert line.startswith(f"wrote {tmp_path / 'o.nc'} (") and "steps" in line
     assert (tmp_path / "o.nc").is_file()
 
 
