@@ -83,7 +83,8 @@ def test_cwd_sensitive_tests_pass_from_another_directory(tmp_path):
     directory's repository for the commit, run from an unrelated repository."""
     if foreign_git_repo(tmp_path) is None:
         pytest.skip("no git executable")
-    nodes = [REPO / "tests/unit/tradeoff/test_tradeoff_parts.py::test_variant_changes_only_the_knobs",
+    nodes = [REPO / "tests/unit/tradeoff/test_tradeoff_parts.py"
+             "::test_variant_changes_only_the_knobs",
              REPO / "tests/campaign/test_provenance.py::test_outside_any_repository",
              REPO / "tests/campaign/test_provenance.py::test_inside_an_unrelated_repository"]
     env = os.environ | {"PYTEST_ADDOPTS": ""}
