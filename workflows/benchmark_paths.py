@@ -5,7 +5,8 @@ the two-phase default of ``numerics.time_integrator: auto``), compile time exclu
 configuration is run once to compile and warm up, then timed as the best of ``--repeat``
 runs). Writes a JSON file (default ``workflows/results/benchmark_paths.json``).
 
-    python workflows/benchmark_paths.py [--sizes 1000 10000 100000] [--out FILE]
+    python workflows/benchmark_paths.py [--sizes 1000 10000 100000] [--cases CASE ...]
+        [--no-forced] [--out FILE]
 
 Paths: ``pure_fluid`` (shallow water, Stoker dam break, frictionless and with Manning
 n = 0.01) and ``pure_grains``
@@ -128,6 +129,11 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
     parser.add_argument("--steps", type=int, default=400)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES),
+                        help="the scenes to time (default all; pure_fluid is always timed: "
+                             "the ratios are to it)")
+    parser.add_argument("--no-forced", action="store_true",
+                        help="skip the one-medium scenes forced through the two-phase model")
     parser.add_argument("--out", type=Path,
                         default=Path(__file__).parent / "results" / "benchmark_paths.json")
     args = parser.parse_args()
@@ -135,14 +141,14 @@ def main() -> None:
     run(scene_for("pure_grains_coulomb", 100, 1e-3))
     run(scene_for("two_phase_saturated", 100, 1e-3))
     rows = []
-    for case in CASES:
+    for case in dict.fromkeys(["pure_fluid", *args.cases]):
         for n in args.sizes:
             row = measure(case, n, args.steps, args.repeat)
             rows.append(row)
             print(f"{case:22s} N = {n:>7d}: {row['cell_updates_per_s'] / 1e6:7.1f} M "
                   f"cell-updates/s ({row['steps']} steps, {row['wall_time_s']:.3f} s)")
     reduced = {(r["case"], r["cells"]): r for r in rows}
-    for case in FORCED:
+    for case in () if args.no_forced else [c for c in FORCED if c in args.cases]:
         for n in args.sizes:
             row = measure(case, n, args.steps, args.repeat, solver=run_two_phase)
             row["path"] = "two_phase (forced)"
