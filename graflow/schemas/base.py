@@ -25,16 +25,20 @@ so that every message names the offending field exactly.
 from __future__ import annotations
 
 import functools
-from typing import Any
+import reprlib
+from typing import Annotated, Any
 
 import numpy as np
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict
 
 __all__ = [
+    "Count",
+    "Flag",
     "INHERITED_UNITS",
     "NO_UNITS",
     "SchemaModel",
+    "Real",
     "SchemaProblems",
     "format_loc",
     "format_problem",
@@ -48,6 +52,26 @@ NO_UNITS = ""
 INHERITED_UNITS = "inherited"
 
 Loc = tuple[str | int, ...]
+
+
+def _numpy_scalar(value: Any) -> Any:
+    """A numpy number (not a numpy bool) as the Python number it holds; anything else as is."""
+    if isinstance(value, np.generic) and not isinstance(value, np.bool_):
+        return value.item()
+    return value
+
+
+# Strict input (issue 14): pydantic's strict mode per field type. A number must be a number
+# (an int or a float, never a bool nor a numeric string: `courant: true`, `limiter_theta: yes`
+# and `courant: "0.4"` are errors); a count must be an integer (`cells: 50.0` is an error); a
+# switch must be a bool (`dilatancy: 1` or `"yes"` is an error). Numpy scalars built in Python
+# count as the Python number they hold (np.float64 is a float, np.int64 an int).
+#: A real number: int or float, no bool, no string.
+Real = Annotated[float, Strict(), BeforeValidator(_numpy_scalar)]
+#: A count: an int, no float (not even 50.0), no bool, no string.
+Count = Annotated[int, Strict(), BeforeValidator(_numpy_scalar)]
+#: A switch: true or false only.
+Flag = Annotated[bool, Strict()]
 
 
 class SchemaModel(BaseModel):
@@ -117,9 +141,23 @@ def format_loc(loc: Loc) -> str:
     return out or "<scene>"
 
 
+_SHORT_REPR = reprlib.Repr()
+_SHORT_REPR.maxlevel = 3
+_SHORT_REPR.maxdict = _SHORT_REPR.maxlist = _SHORT_REPR.maxtuple = _SHORT_REPR.maxset = 8
+_SHORT_REPR.maxstring = _SHORT_REPR.maxlong = _SHORT_REPR.maxother = 100
+
+
 def format_value(value: Any, limit: int = 80) -> str:
-    """Short ``repr`` of an offending value, truncated to ``limit`` characters."""
-    text = repr(value)
+    """Short ``repr`` of an offending value, truncated to ``limit`` characters.
+
+    The repr is built bounded (a few levels and items of a container, reprlib), never in
+    full: an offending value may be huge (a long table) or a YAML alias bomb."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 256:
+        text = f"<an integer of about {int(value.bit_length() * 0.30103) + 1} digits>"
+    elif isinstance(value, (bool, int, float, type(None))):
+        text = repr(value)
+    else:
+        text = _SHORT_REPR.repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

@@ -25,7 +25,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from graflow.schemas.base import (as_array as _as_array, quiet as _quiet,
+from graflow.schemas.base import (Real, as_array as _as_array, quiet as _quiet,
                                   NO_UNITS, SchemaModel, SchemaProblems, quantity)
 
 __all__ = ["Bed", "BedSegment", "ConstantBed", "SegmentedBed", "TableBed"]
@@ -38,7 +38,7 @@ _INCLINATION_DOC = "downslope inclination ζ (positive: the bed descends as x gr
 class _BedBase(SchemaModel):
     """What every bed kind has besides its shape."""
 
-    velocity: float = quantity(
+    velocity: Real = quantity(
         0.0,
         description="velocity of the bed along itself, in m s-1 (a rotating drum's wall: ω R); basal "
         "friction acts on the flow's velocity relative to it",
@@ -51,7 +51,7 @@ class ConstantBed(_BedBase):
     """A straight bed of uniform inclination (κ = 0)."""
 
     kind: Literal["constant"] = quantity("constant", description="bed kind discriminator: 'constant'", units=NO_UNITS)
-    inclination_deg: float = quantity(
+    inclination_deg: Real = quantity(
         0.0,
         alias="inclination",
         description=f"uniform {_INCLINATION_DOC}",
@@ -73,7 +73,7 @@ class ConstantBed(_BedBase):
 class BedSegment(SchemaModel):
     """One straight segment of a :class:`SegmentedBed`."""
 
-    end: float | None = quantity(
+    end: Real | None = quantity(
         None,
         description=(
             "x where this straight segment ends, in m (the first segment starts at -inf); "
@@ -82,7 +82,7 @@ class BedSegment(SchemaModel):
         ),
         units="m",
     )
-    inclination: float = quantity(description=_INCLINATION_DOC, units="degree", symbol="ζ", gt=-90.0, lt=90.0)
+    inclination: Real = quantity(description=_INCLINATION_DOC, units="degree", symbol="ζ", gt=-90.0, lt=90.0)
 
 
 class SegmentedBed(_BedBase):
@@ -92,7 +92,7 @@ class SegmentedBed(_BedBase):
     segments: list[BedSegment] = quantity(
         description="straight segments in order of increasing x; ends strictly increasing", units=NO_UNITS, min_length=1
     )
-    arc_radius: float = quantity(
+    arc_radius: Real = quantity(
         description="radius R of the circular arcs joining consecutive segments, in m, > 0",
         units="m",
         symbol="R",
@@ -178,12 +178,12 @@ class TableBed(_BedBase):
     """Tabulated inclination, linear between points and constant outside."""
 
     kind: Literal["table"] = quantity("table", description="bed kind discriminator: 'table'", units=NO_UNITS)
-    x: list[float] = quantity(
+    x: list[Real] = quantity(
         description="positions of the table points along the bed, in m, strictly increasing (at least 2)",
         units="m",
         min_length=2,
     )
-    inclination_deg: list[float] = quantity(
+    inclination_deg: list[Real] = quantity(
         alias="inclination",
         description=f"{_INCLINATION_DOC}, at each table point (same length as x)",
         units="degree",

@@ -7,7 +7,7 @@ from typing import Literal
 import numpy as np
 from pydantic import model_validator
 
-from graflow.schemas.base import NO_UNITS, SchemaModel, SchemaProblems, quantity
+from graflow.schemas.base import Count, Real, NO_UNITS, SchemaModel, SchemaProblems, quantity
 
 __all__ = ["Boundary", "Domain"]
 
@@ -18,11 +18,11 @@ Boundary = Literal["wall", "outflow", "periodic"]
 class Domain(SchemaModel):
     """Uniform grid of ``cells`` finite volumes on [origin, origin + length]."""
 
-    length: float = quantity(description="domain length along the bed, in m, > 0", units="m", symbol="L", gt=0.0)
-    cells: int = quantity(
+    length: Real = quantity(description="domain length along the bed, in m, > 0", units="m", symbol="L", gt=0.0)
+    cells: Count = quantity(
         description="number of finite-volume cells, in [2, 10_000_000]", units="1", ge=2, le=10_000_000
     )
-    origin: float = quantity(0.0, description="x of the left end, measured along the bed, in m", units="m")
+    origin: Real = quantity(0.0, description="x of the left end, measured along the bed, in m", units="m")
     left: Boundary = quantity(
         "wall", description="left boundary condition: 'wall', 'outflow' or 'periodic'", units=NO_UNITS
     )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import model_validator
 
-from graflow.schemas.base import NO_UNITS, SchemaModel, SchemaProblems, quantity
+from graflow.schemas.base import Real, NO_UNITS, SchemaModel, SchemaProblems, quantity
 
 __all__ = ["Gauges", "Station"]
 
@@ -17,13 +17,13 @@ class Station(SchemaModel):
         units=NO_UNITS,
         pattern=r"^[A-Za-z][A-Za-z0-9_-]*$",
     )
-    x: float = quantity(description="station position along the bed, in m, within the domain", units="m")
+    x: Real = quantity(description="station position along the bed, in m, within the domain", units="m")
 
 
 class Gauges(SchemaModel):
     """Stations sampled every ``interval`` seconds."""
 
-    interval: float = quantity(description="sampling interval of the station time series, in s, > 0", units="s", gt=0.0)
+    interval: Real = quantity(description="sampling interval of the station time series, in s, > 0", units="s", gt=0.0)
     stations: list[Station] = quantity(
         description="gauge stations (at least one, unique names)", units=NO_UNITS, min_length=1
     )

@@ -12,6 +12,7 @@ problem::
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 import types
 import typing
@@ -19,10 +20,11 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from graflow.schemas.base import SchemaProblems, format_problem
+from graflow.schemas.base import SchemaProblems, format_problem, format_value
 from graflow.schemas.scene import Scene
 
 __all__ = ["SceneError", "load_scene", "parse_scene", "scene_json_schema"]
@@ -103,6 +105,23 @@ def _allowed(model: type[BaseModel]) -> str:
     return ", ".join(f.alias or n for n, f in model.model_fields.items())
 
 
+def _strict_hint(kind: str, value: Any) -> str:
+    """Why a strict field refused a value that lax parsing would have taken."""
+    if kind not in ("float_type", "int_type", "bool_type"):
+        return ""
+    if isinstance(value, bool):
+        return ", not a boolean (true/false/yes/no/on/off)"
+    if isinstance(value, str):
+        if kind == "bool_type":
+            return ", not a string: write true or false without quotes"
+        return ", not a string: write the number without quotes"
+    if kind == "int_type" and isinstance(value, float):
+        return ", not a float: a count is written without a decimal point"
+    if kind == "bool_type" and isinstance(value, int | float):
+        return ", not a number: write true or false"
+    return ""
+
+
 def _describe(exc: ValidationError) -> list[str]:
     lines: list[str] = []
     for err in exc.errors():
@@ -122,7 +141,7 @@ def _describe(exc: ValidationError) -> list[str]:
             continue
         if err["type"] == "missing" or isinstance(value, Mapping | BaseModel):
             value = _NOTHING
-        lines.append(format_problem(loc, message, value))
+        lines.append(format_problem(loc, message + _strict_hint(err["type"], value), value))
     return lines
 
 
@@ -137,15 +156,163 @@ def parse_scene(mapping: Mapping[str, Any], source: str | Path | None = None) ->
         raise SceneError.from_validation_error(exc, source) from None
 
 
+#: Largest scene file read (bytes); checked before the file is read.
+MAX_FILE_BYTES = 4_000_000
+#: Deepest nesting of mappings and lists in a scene file; checked before (JSON, TOML) or
+#: while (YAML, as each node is composed) the file is parsed, never by recursing into it.
+MAX_DEPTH = 64
+#: Most nodes a YAML file may hold with its aliases expanded (an alias bomb expands to
+#: billions); counted on the composed node graph, before anything is constructed.
+MAX_EXPANDED_NODES = 1_000_000
+
+
+class _InputError(Exception):
+    """A scene file refused before or while parsing (size, depth, duplicate key, aliases)."""
+
+
+# YAML 1.1 (PyYAML) reads 1e-3 as the string '1e-3': take YAML 1.2's floats, so that a
+# strict number field accepts every float a user writes ('1e-3', '1E5', '.5', '-2.', '.inf').
+_FLOAT_12 = re.compile(
+    r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""", re.X)
+
+
+class _SceneYamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, bounded and strict: duplicate keys are errors, nesting deeper
+    than :data:`MAX_DEPTH` stops the composer (no recursion error), aliases may not expand
+    to more than :data:`MAX_EXPANDED_NODES` nodes (nor refer to themselves), floats as in
+    YAML 1.2."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise _InputError(f"nested deeper than {MAX_DEPTH} levels "
+                                  f"(line {mark.line + 1}, column {mark.column + 1})")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, int] = {}
+            for key_node, _ in node.value:  # the keys written here (a merged `<<: *x` may
+                if key_node.tag == "tag:yaml.org,2002:merge":  # be overridden)
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    hash(key)
+                except TypeError:
+                    continue  # PyYAML reports unhashable keys itself
+                if key in seen:
+                    raise _InputError(
+                        f"duplicate key {format_value(key)} (line {key_node.start_mark.line + 1}; "
+                        f"first at line {seen[key]})")
+                seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
+
+
+_SceneYamlLoader.yaml_implicit_resolvers = {
+    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:float"]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_SceneYamlLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12,
+                                       list("-+0123456789."))
+
+
+def _expanded_size(root: yaml.Node) -> int:
+    """Nodes of ``root`` with every alias expanded (memoised: linear in the composed graph);
+    raises :class:`_InputError` above :data:`MAX_EXPANDED_NODES` or for a recursive alias."""
+    sizes: dict[int, int] = {}
+    active: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            children = (node.value if isinstance(node, yaml.SequenceNode)
+                        else [n for pair in node.value for n in pair])
+            sizes[key] = 1 + sum(sizes[id(c)] for c in children)
+            active.discard(key)
+            if sizes[key] > MAX_EXPANDED_NODES:
+                raise _InputError(f"YAML aliases expand to more than {MAX_EXPANDED_NODES} "
+                                  "values (an alias bomb?); write the values out")
+            continue
+        if key in sizes:
+            continue
+        if not isinstance(node, (yaml.SequenceNode, yaml.MappingNode)):
+            sizes[key] = 1
+            continue
+        if key in active:
+            raise _InputError("a YAML alias refers to a node that contains it (a recursive "
+                              f"structure, line {node.start_mark.line + 1})")
+        active.add(key)
+        stack.append((node, True))
+        children = (node.value if isinstance(node, yaml.SequenceNode)
+                    else [n for pair in node.value for n in pair])
+        stack.extend((c, False) for c in reversed(children) if id(c) not in sizes)
+    return sizes[id(root)]
+
+
+def _load_yaml(text: str) -> Any:
+    loader = _SceneYamlLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _expanded_size(node)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
+_JSON_SKIP = re.compile(r'"(?:[^"\\]|\\.)*"')
+_TOML_SKIP = re.compile(r'"""[\s\S]*?"""|\'\'\'[\s\S]*?\'\'\'|"(?:[^"\\\n]|\\.)*"|\'[^\'\n]*\'|#[^\n]*')
+_DEPTH_STEP = np.zeros(256, dtype=np.int8)
+_DEPTH_STEP[[ord("["), ord("{")]] = 1
+_DEPTH_STEP[[ord("]"), ord("}")]] = -1
+
+
+def _bracket_depth(text: str, toml: bool) -> int:
+    """Deepest nesting of ``[`` / ``{`` outside strings and comments (JSON; TOML and YAML's
+    flow style, whose strings and comments are alike enough for a bound), found without parsing (vectorised: a 10 MB file takes milliseconds)."""
+    bare = (_TOML_SKIP if toml else _JSON_SKIP).sub("", text)
+    codes = np.frombuffer(bare.encode("utf-8", "replace"), dtype=np.uint8)
+    if codes.size == 0:
+        return 0
+    return int(np.cumsum(_DEPTH_STEP[codes], dtype=np.int64).max(initial=0))
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _InputError(f"duplicate key {format_value(key)}")
+        out[key] = value
+    return out
+
+
 def _read(path: Path) -> Any:
     suffix = path.suffix.lower()
+    if suffix not in (".yaml", ".yml", ".toml", ".json"):
+        raise SceneError([f"{path}: unsupported scene file type {suffix!r} (use .yaml, .yml, .toml or .json)"], path)
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise _InputError(f"{size} bytes; scene files are at most {MAX_FILE_BYTES} bytes")
+    text = path.read_text(encoding="utf-8")
+    if _bracket_depth(text, toml=suffix != ".json") > MAX_DEPTH:  # YAML: its flow style
+        raise _InputError(f"nested deeper than {MAX_DEPTH} levels")
     if suffix in (".yaml", ".yml"):
-        return yaml.safe_load(path.read_text(encoding="utf-8"))
+        return _load_yaml(text)  # block-style nesting: bounded as it is composed
     if suffix == ".toml":
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    if suffix == ".json":
-        return json.loads(path.read_text(encoding="utf-8"))
-    raise SceneError([f"{path}: unsupported scene file type {suffix!r} (use .yaml, .yml, .toml or .json)"], path)
+        return tomllib.loads(text)  # TOML itself forbids duplicate keys
+    return json.loads(text, object_pairs_hook=_no_duplicates)
 
 
 def load_scene(path: str | Path) -> Scene:
@@ -160,8 +327,15 @@ def load_scene(path: str | Path) -> Scene:
         data = _read(path)
     except SceneError:
         raise
-    except (yaml.YAMLError, tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError, OSError) as exc:
+    except _InputError as exc:
+        raise SceneError([f"{path}: scene file refused: {exc}"], path) from None
+    except (yaml.YAMLError, tomllib.TOMLDecodeError, json.JSONDecodeError, UnicodeDecodeError,
+            OSError, ValueError, RecursionError) as exc:
+        # ValueError: e.g. an integer of more than 4300 digits; RecursionError: a guard
+        # above missed a nesting (never expected)
         detail = " ".join(str(exc).split())
+        if len(detail) > 300:
+            detail = detail[:297] + "..."
         raise SceneError([f"{path}: could not parse scene file: {detail}"], path) from None
     if data is None:
         raise SceneError([f"{path}: scene file is empty"], path)

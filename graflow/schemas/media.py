@@ -23,7 +23,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from graflow.schemas.base import NO_UNITS, SchemaModel, SchemaProblems, quantity
+from graflow.schemas.base import Real, NO_UNITS, SchemaModel, SchemaProblems, quantity
 
 __all__ = ["CoulombRheology", "Fluid", "Grains", "MuIRheology", "MuIvRheology", "Rheology"]
 
@@ -31,13 +31,13 @@ __all__ = ["CoulombRheology", "Fluid", "Grains", "MuIRheology", "MuIvRheology", 
 class Fluid(SchemaModel):
     """The interstitial / free-surface fluid (Newtonian, shallow water)."""
 
-    density: float = quantity(
+    density: Real = quantity(
         1000.0, description="fluid density, in kg m-3, in (0, 1e5]", units="kg m-3", symbol="ρ^f", gt=0.0, le=1e5
     )
-    viscosity: float = quantity(
+    viscosity: Real = quantity(
         1.0e-3, description="dynamic viscosity, in Pa s, in (0, 1e4]", units="Pa s", symbol="η^f", gt=0.0, le=1e4
     )
-    manning_n: float = quantity(
+    manning_n: Real = quantity(
         0.0,
         description="Manning bed-roughness coefficient, in s m-1/3, in [0, 1] (0 = frictionless)",
         units="s m-1/3",
@@ -51,7 +51,7 @@ class CoulombRheology(SchemaModel):
     """Coulomb basal friction with a constant friction angle δ."""
 
     kind: Literal["coulomb"] = quantity("coulomb", description="rheology kind discriminator: 'coulomb'", units=NO_UNITS)
-    friction_angle: float = quantity(
+    friction_angle: Real = quantity(
         description="basal friction angle δ, in degrees, in (0, 90)", units="degree", symbol="δ", gt=0.0, lt=90.0
     )
 
@@ -65,26 +65,26 @@ class MuIRheology(SchemaModel):
     """μ(I) friction law, μ(I) = μ1 + (μ2 − μ1)/(I0/I + 1)."""
 
     kind: Literal["mu_i"] = quantity("mu_i", description="rheology kind discriminator: 'mu_i'", units=NO_UNITS)
-    mu1: float = quantity(
+    mu1: Real = quantity(
         description="static friction coefficient μ1 = tan ζ1 (limit I → 0), dimensionless, > 0",
         units="1",
         symbol="μ1",
         gt=0.0,
     )
-    mu2: float = quantity(
+    mu2: Real = quantity(
         description="dynamic friction coefficient μ2 = tan ζ2 (limit I → ∞), dimensionless, > mu1",
         units="1",
         symbol="μ2",
         gt=0.0,
     )
-    beta: float = quantity(
+    beta: Real = quantity(
         0.136,
         description="dimensionless constant β of the h_stop law (Pouliquen 1999), > 0",
         units="1",
         symbol="β",
         gt=0.0,
     )
-    length_scale: float = quantity(
+    length_scale: Real = quantity(
         0.825e-3,
         description="characteristic length 𝓛 of the h_stop law (Gray & Edwards 2014), in m, > 0",
         units="m",
@@ -116,21 +116,21 @@ class MuIvRheology(SchemaModel):
     """
 
     kind: Literal["mu_iv"] = quantity("mu_iv", description="rheology kind discriminator: 'mu_iv'", units=NO_UNITS)
-    mu1: float = quantity(
+    mu1: Real = quantity(
         0.32,
         description="friction coefficient μ1^s of the saturated grains (limit Iv → 0), dimensionless, > 0",
         units="1",
         symbol="μ1^s",
         gt=0.0,
     )
-    mu2: float = quantity(
+    mu2: Real = quantity(
         0.7,
         description="friction coefficient μ2^s of the saturated grains (Eq. 86), dimensionless, > mu1",
         units="1",
         symbol="μ2^s",
         gt=0.0,
     )
-    i0: float = quantity(
+    i0: Real = quantity(
         0.005,
         description="viscous-number scale I0^s of the μ(Iv) law (Eq. 86), dimensionless, > 0",
         units="1",
@@ -160,8 +160,8 @@ Rheology = Annotated[CoulombRheology | MuIRheology, Field(discriminator="kind")]
 class Grains(SchemaModel):
     """Monodisperse grains (Savage–Hutter avalanche layer)."""
 
-    diameter: float = quantity(description="grain diameter, in m, in (0, 1]", units="m", symbol="d", gt=0.0, le=1.0)
-    density: float = quantity(
+    diameter: Real = quantity(description="grain diameter, in m, in (0, 1]", units="m", symbol="d", gt=0.0, le=1.0)
+    density: Real = quantity(
         2650.0,
         description="intrinsic grain density, in kg m-3, in (0, 1e5]",
         units="kg m-3",
@@ -169,7 +169,7 @@ class Grains(SchemaModel):
         gt=0.0,
         le=1e5,
     )
-    volume_fraction: float = quantity(
+    volume_fraction: Real = quantity(
         0.6,
         description="solids volume fraction of the pure-grain layer, dimensionless, in (0, 0.74]",
         units="1",

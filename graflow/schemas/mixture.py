@@ -11,7 +11,7 @@ from typing import Annotated
 
 from pydantic import Field, model_validator
 
-from graflow.schemas.base import NO_UNITS, SchemaModel, SchemaProblems, quantity
+from graflow.schemas.base import Flag, Real, NO_UNITS, SchemaModel, SchemaProblems, quantity
 from graflow.schemas.media import CoulombRheology, MuIvRheology
 
 __all__ = ["Mixture", "MixtureRheology"]
@@ -33,7 +33,7 @@ class Mixture(SchemaModel):
       ``critical_volume_fraction``; ``grains.volume_fraction`` is not required to lie below it.
     """
 
-    dilatancy: bool = quantity(
+    dilatancy: Flag = quantity(
         True,
         description=(
             "granular dilatancy and excess pore pressure (Eqs. 73, 80); false: "
@@ -41,7 +41,7 @@ class Mixture(SchemaModel):
         ),
         units=NO_UNITS,
     )
-    critical_volume_fraction: float = quantity(
+    critical_volume_fraction: Real = quantity(
         0.585,
         description="critical solid volume fraction φ^c of the dilatancy law (Eq. 18) and of μ(Iv) (Eq. 86), "
         "dimensionless, in (0, 0.74)",
@@ -50,21 +50,21 @@ class Mixture(SchemaModel):
         gt=0.0,
         lt=0.74,
     )
-    k2: float = quantity(
+    k2: Real = quantity(
         25.0,
         description="dilatancy constant K2 of φ^eq = φ^c − K2 Iv (Eq. 18), dimensionless, >= 0",
         units="1",
         symbol="K2",
         ge=0.0,
     )
-    k3: float = quantity(
+    k3: Real = quantity(
         4.09,
         description="dilatancy constant K3 of tanψ = K3 (φ^s − φ^eq) (Eq. 17), dimensionless, >= 0",
         units="1",
         symbol="K3",
         ge=0.0,
     )
-    k4: float = quantity(
+    k4: Real = quantity(
         1.8,
         description="constant K4 of the excess pore pressure in the particle basal pressure (Eq. 80), "
         "dimensionless, >= 0",
@@ -72,7 +72,7 @@ class Mixture(SchemaModel):
         symbol="K4",
         ge=0.0,
     )
-    max_volume_fraction: float = quantity(
+    max_volume_fraction: Real = quantity(
         0.675,
         description="closest-packing bound φ_max of the mixture solid volume fraction φ^s, dimensionless, "
         "in (0, 0.74], > critical_volume_fraction",
@@ -81,7 +81,7 @@ class Mixture(SchemaModel):
         gt=0.0,
         le=0.74,
     )
-    min_equilibrium_volume_fraction: float = quantity(
+    min_equilibrium_volume_fraction: Real = quantity(
         0.4,
         description="floor φ_lo of the equilibrium packing φ^eq = φ^c − K2 Iv (Eq. 18): the linear law "
         "is a small-Iv expansion (Pailha & Pouliquen 2009) and falls below zero at Iv > φ^c/K2; graflow "
@@ -92,7 +92,7 @@ class Mixture(SchemaModel):
         gt=0.0,
         lt=0.74,
     )
-    settling_volume_fraction: float = quantity(
+    settling_volume_fraction: Real = quantity(
         0.05,
         description="below this solid volume fraction the mixture's grains form no skeleton: the layer "
         "settles at once into a saturated mixture at the pure-grain packing φ^g with its excess fluid "
@@ -103,7 +103,7 @@ class Mixture(SchemaModel):
         ge=0.0,
         lt=0.5,
     )
-    slip_limit: bool = quantity(
+    slip_limit: Flag = quantity(
         True,
         description="bound the slip between an upper layer and the mixture by the internal wave speed "
         "√(g cosζ (1 − ρ_upper/ρ_mixture) H), beyond which the two-layer system is not hyperbolic "

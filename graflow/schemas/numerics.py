@@ -7,7 +7,7 @@ from typing import Literal
 import numpy as np
 from pydantic import model_validator
 
-from graflow.schemas.base import NO_UNITS, SchemaModel, SchemaProblems, quantity
+from graflow.schemas.base import Count, Real, NO_UNITS, SchemaModel, SchemaProblems, quantity
 
 __all__ = ["Numerics"]
 
@@ -19,10 +19,10 @@ class Numerics(SchemaModel):
     explicit ``output_times`` list, or neither (only 0 and end_time).
     """
 
-    courant: float = quantity(
+    courant: Real = quantity(
         0.4, description="Courant number of the time step, in (0, 1]", units="1", symbol="C", gt=0.0, le=1.0
     )
-    limiter_theta: float = quantity(
+    limiter_theta: Real = quantity(
         1.3,
         description="θ of the generalised minmod limiter (Eq. 104), in [1, 2]",
         units="1",
@@ -30,10 +30,10 @@ class Numerics(SchemaModel):
         ge=1.0,
         le=2.0,
     )
-    h_min: float = quantity(
+    h_min: Real = quantity(
         1e-4, description="thickness below which a cell is treated as dry, in m, in (0, 0.1]", units="m", gt=0.0, le=0.1
     )
-    gravity: float = quantity(
+    gravity: Real = quantity(
         9.81,
         description="gravitational acceleration, in m s-2, in (0, 100]",
         units="m s-2",
@@ -41,14 +41,14 @@ class Numerics(SchemaModel):
         gt=0.0,
         le=100.0,
     )
-    end_time: float = quantity(description="simulated end time, in s, > 0", units="s", gt=0.0)
-    output_interval: float | None = quantity(
+    end_time: Real = quantity(description="simulated end time, in s, > 0", units="s", gt=0.0)
+    output_interval: Real | None = quantity(
         None,
         description="interval between output snapshots, in s, > 0 (exclusive with output_times)",
         units="s",
         gt=0.0,
     )
-    output_times: list[float] | None = quantity(
+    output_times: list[Real] | None = quantity(
         None,
         description="explicit output times, in s, sorted, within [0, end_time] (exclusive with output_interval)",
         units="s",
@@ -62,7 +62,7 @@ class Numerics(SchemaModel):
         "single-medium paths)",
         units=NO_UNITS,
     )
-    max_step_halvings: int = quantity(
+    max_step_halvings: Count = quantity(
         4,
         description="how many times a time step one of whose stages gives a negative thickness "
         "is redone with half the step before the run stops, in [0, 8]",
@@ -70,7 +70,7 @@ class Numerics(SchemaModel):
         ge=0,
         le=8,
     )
-    max_steps: int = quantity(1_000_000_000, description="maximum number of time steps, >= 1", units="1", ge=1)
+    max_steps: Count = quantity(1_000_000_000, description="maximum number of time steps, >= 1", units="1", ge=1)
 
     @model_validator(mode="after")
     def _check_outputs(self) -> Numerics:
@@ -88,6 +88,16 @@ class Numerics(SchemaModel):
         if problems:
             raise SchemaProblems(problems)
         return self
+
+    def schedule_warnings(self) -> list[str]:
+        """Output schedules that do not fit the run: valid, but probably not what was meant.
+
+        ``graflow run`` prints them and records them in the file (``graflow_warnings``)."""
+        if self.output_interval is not None and self.output_interval > self.end_time:
+            return [f"numerics.output_interval = {self.output_interval:g} s is longer than "
+                    f"numerics.end_time = {self.end_time:g} s: the output holds only t = 0 and "
+                    "t = end_time"]
+        return []
 
     def output_time_array(self) -> np.ndarray:
         """Sorted unique output times (s), always starting at 0 and ending at end_time.

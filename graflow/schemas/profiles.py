@@ -16,7 +16,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from graflow.schemas.base import (as_array as _as_array, quiet as _quiet,
+from graflow.schemas.base import (Real, as_array as _as_array, quiet as _quiet,
                                   INHERITED_UNITS, NO_UNITS, SchemaModel, SchemaProblems, quantity)
 
 __all__ = ["Box", "Gaussian", "Profile", "ProfileTable", "Ramp", "Shape", "Trapezoid"]
@@ -41,9 +41,9 @@ class Box(SchemaModel):
     """``value`` on [start, end), 0 outside."""
 
     kind: Literal["box"] = quantity("box", description="shape kind discriminator: 'box'", units=NO_UNITS)
-    start: float = quantity(description="left end of the box (included), in m", units="m")
-    end: float = quantity(description="right end of the box (excluded), in m, > start", units="m")
-    value: float = quantity(description=f"value inside the box, {_VALUE_UNITS}", units=INHERITED_UNITS)
+    start: Real = quantity(description="left end of the box (included), in m", units="m")
+    end: Real = quantity(description="right end of the box (excluded), in m, > start", units="m")
+    value: Real = quantity(description=f"value inside the box, {_VALUE_UNITS}", units=INHERITED_UNITS)
 
     @model_validator(mode="after")
     def _check(self) -> Box:
@@ -63,11 +63,11 @@ class Trapezoid(SchemaModel):
     kind: Literal["trapezoid"] = quantity(
         "trapezoid", description="shape kind discriminator: 'trapezoid'", units=NO_UNITS
     )
-    start: float = quantity(description="where the rise from 0 begins, in m", units="m")
-    top_start: float = quantity(description="where the plateau begins, in m, >= start", units="m")
-    top_end: float = quantity(description="where the plateau ends, in m, >= top_start", units="m")
-    end: float = quantity(description="where the fall reaches 0, in m, >= top_end and > start", units="m")
-    value: float = quantity(description=f"plateau value, {_VALUE_UNITS}", units=INHERITED_UNITS)
+    start: Real = quantity(description="where the rise from 0 begins, in m", units="m")
+    top_start: Real = quantity(description="where the plateau begins, in m, >= start", units="m")
+    top_end: Real = quantity(description="where the plateau ends, in m, >= top_start", units="m")
+    end: Real = quantity(description="where the fall reaches 0, in m, >= top_end and > start", units="m")
+    value: Real = quantity(description=f"plateau value, {_VALUE_UNITS}", units=INHERITED_UNITS)
 
     @model_validator(mode="after")
     def _check(self) -> Trapezoid:
@@ -101,10 +101,10 @@ class Ramp(SchemaModel):
     """Linear from value_start at start to value_end at end on [start, end], 0 outside."""
 
     kind: Literal["ramp"] = quantity("ramp", description="shape kind discriminator: 'ramp'", units=NO_UNITS)
-    start: float = quantity(description="left end of the ramp (included), in m", units="m")
-    end: float = quantity(description="right end of the ramp (included), in m, > start", units="m")
-    value_start: float = quantity(description=f"value at start, {_VALUE_UNITS}", units=INHERITED_UNITS)
-    value_end: float = quantity(description=f"value at end, {_VALUE_UNITS}", units=INHERITED_UNITS)
+    start: Real = quantity(description="left end of the ramp (included), in m", units="m")
+    end: Real = quantity(description="right end of the ramp (included), in m, > start", units="m")
+    value_start: Real = quantity(description=f"value at start, {_VALUE_UNITS}", units=INHERITED_UNITS)
+    value_end: Real = quantity(description=f"value at end, {_VALUE_UNITS}", units=INHERITED_UNITS)
 
     @model_validator(mode="after")
     def _check(self) -> Ramp:
@@ -124,9 +124,9 @@ class Gaussian(SchemaModel):
     """``amplitude · exp(−((x − centre)/width)²)``: smooth data for convergence tests."""
 
     kind: Literal["gaussian"] = quantity("gaussian", description="shape kind discriminator: 'gaussian'", units=NO_UNITS)
-    centre: float = quantity(description="centre of the bump, in m", units="m")
-    width: float = quantity(description="e-folding half width of the bump, in m, > 0", units="m", gt=0.0)
-    amplitude: float = quantity(description=f"peak value, {_VALUE_UNITS}", units=INHERITED_UNITS)
+    centre: Real = quantity(description="centre of the bump, in m", units="m")
+    width: Real = quantity(description="e-folding half width of the bump, in m, > 0", units="m", gt=0.0)
+    amplitude: Real = quantity(description=f"peak value, {_VALUE_UNITS}", units=INHERITED_UNITS)
 
     @_quiet
     def evaluate(self, x: np.ndarray | float) -> np.ndarray:
@@ -142,10 +142,10 @@ Shape = Annotated[Box | Trapezoid | Ramp | Gaussian, Field(discriminator="kind")
 class ProfileTable(SchemaModel):
     """Tabulated values, interpolated linearly, 0 outside [x[0], x[-1]]."""
 
-    x: list[float] = quantity(
+    x: list[Real] = quantity(
         description="positions of the table points, in m, strictly increasing (at least 2)", units="m", min_length=2
     )
-    values: list[float] = quantity(
+    values: list[Real] = quantity(
         description=f"values at the table points (same length as x), {_VALUE_UNITS}", units=INHERITED_UNITS
     )
 
@@ -171,7 +171,7 @@ class ProfileTable(SchemaModel):
 class Profile(SchemaModel):
     """A profile q(x) = background + Σ shapes + table; zero by default."""
 
-    background: float = quantity(0.0, description=f"uniform background value, {_VALUE_UNITS}", units=INHERITED_UNITS)
+    background: Real = quantity(0.0, description=f"uniform background value, {_VALUE_UNITS}", units=INHERITED_UNITS)
     shapes: list[Shape] = quantity(
         default_factory=list,
         description="shapes added to the background (box, trapezoid, ramp, gaussian)",

@@ -170,6 +170,16 @@ class Scene(SchemaModel):
                 )
             )
 
+    def input_warnings(self) -> list[str]:
+        """Valid settings that do not fit the run (an output or gauge interval longer than
+        the run): ``graflow run`` prints them and records them in the file."""
+        warnings = self.numerics.schedule_warnings()
+        if self.gauges is not None and self.gauges.interval > self.numerics.end_time:
+            warnings.append(f"gauges.interval = {self.gauges.interval:g} s is longer than "
+                            f"numerics.end_time = {self.numerics.end_time:g} s: the stations "
+                            "sample only t = 0")
+        return warnings
+
     def to_json(self, indent: int | None = None) -> str:
         """Canonical JSON of the fully resolved scene (defaults included)."""
         return self.model_dump_json(indent=indent)

@@ -24,6 +24,8 @@ def _models_in(tp) -> list[type[BaseModel]]:
 
 
 def _is_numeric(tp) -> bool:
+    while typing.get_origin(tp) is typing.Annotated:  # Real, Count (strict numbers)
+        tp = typing.get_args(tp)[0]
     if tp in (int, float):
         return True
     origin = typing.get_origin(tp)
