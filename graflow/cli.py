@@ -2,13 +2,29 @@
 run validation experiments into a campaign directory (``graflow experiment``), measure the
 speed–accuracy trade of a case (``graflow tradeoff``).
 
-Exit codes: 0 success, 2 bad input (scene, paths, unreadable file), 3 failed run (the
-output file is still written, up to the last good state).
+Exit codes of ``graflow run`` (the other commands use 0, 2 and 3 alike):
+
+* 0 success;
+* 1 internal error: a short message and the file (in the temporary directory) holding the
+  full traceback;
+* 2 invalid input: the scene (the message names the field, the value and what is allowed),
+  an unreadable or refused scene file, an unusable output path (missing or unwritable
+  directory, a directory given as output); checked before the first step, nothing written;
+* 3 the run blew up: the output is written up to the last good state (next to an existing
+  output file, as OUT.failed.nc, unless --overwrite);
+* 4 ``numerics.max_steps`` used up before ``numerics.end_time``: the message gives the time
+  reached; nothing written;
+* 5 the output could not be written (I/O error): one line with the path.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import sys
+import tempfile
+import time
+import traceback
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -18,8 +34,11 @@ from rich.markup import escape
 from graflow._version import __version__
 from graflow.display import Display
 
+EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
 EXIT_RUN_FAILED = 3
+EXIT_MAX_STEPS = 4
+EXIT_IO = 5
 
 app = typer.Typer(
     name="graflow",
@@ -50,29 +69,88 @@ def main(
     """Depth-averaged grain-fluid flow simulations with CF-NetCDF output."""
 
 
+def _check_output(out: Path, scene: Path) -> None:
+    """Everything about the output path that can be checked before the first step."""
+    if out.resolve() == scene.resolve():
+        raise _error(f"output {str(out)!r} would overwrite the scene file", EXIT_BAD_INPUT)
+    if out.is_dir():
+        raise _error(f"output {str(out)!r} is a directory; give a file name (e.g. "
+                     f"{str(out / (scene.stem + '.nc'))!r})", EXIT_BAD_INPUT)
+    if not out.parent.is_dir():
+        raise _error(f"output directory {str(out.parent)!r} does not exist", EXIT_BAD_INPUT)
+    if out.exists() and not out.is_file():
+        raise _error(f"output {str(out)!r} exists and is not a regular file", EXIT_BAD_INPUT)
+    try:  # the write goes through a temporary file in the same directory: try one
+        fd, probe = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".probe", dir=out.parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise _error(f"output directory {str(out.parent)!r} is not writable "
+                     f"({exc.strerror or exc})", EXIT_BAD_INPUT) from None
+
+
+def _failed_output(out: Path) -> Path:
+    """Where a failed run writes when ``out`` already holds a file: next to it."""
+    candidate = out.with_name(f"{out.stem}.failed{out.suffix}")
+    k = 1
+    while candidate.exists() and not candidate.is_file():
+        candidate = out.with_name(f"{out.stem}.failed-{k}{out.suffix}")
+        k += 1
+    return candidate
+
+
+def _internal_error(exc: BaseException) -> typer.Exit:
+    """A short message and the full traceback in a file of the temporary directory."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    text = "".join(traceback.format_exception(exc))
+    try:
+        fd, name = tempfile.mkstemp(prefix=f"graflow-crash-{stamp}-", suffix=".txt")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(f"graflow {__version__}\n{' '.join(sys.argv)}\n\n{text}")
+        where = f"full traceback in {name}"
+    except OSError:
+        where = "the traceback could not be saved"
+    summary = " ".join(f"{type(exc).__name__}: {exc}".split())
+    if len(summary) > 200:
+        summary = summary[:197] + "..."
+    return _error(f"internal error ({summary}); {where}; please report it", EXIT_INTERNAL)
+
+
 @app.command()
 def run(
     scene: Annotated[Path, typer.Argument(help="Scene file (YAML, TOML or JSON).")],
     output: Annotated[Optional[Path], typer.Option(  # noqa: UP007
         "--output", "-o", help="Output NetCDF file.",
         show_default="SCENE with suffix .nc")] = None,
+    overwrite: Annotated[bool, typer.Option(
+        "--overwrite", help="Let a failed run replace an existing output file (without it, "
+                            "a failed run writes OUT.failed.nc next to it).")] = False,
     quiet: Annotated[bool, typer.Option(
         "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
 ) -> None:
     """Run SCENE and write the CF-NetCDF output."""
+    try:
+        _run(scene, output, overwrite, quiet)
+    except (typer.Exit, typer.Abort):
+        raise
+    except Exception as exc:  # noqa: BLE001 - every failure is a clear exit (issue 14)
+        raise _internal_error(exc) from None
+
+
+def _run(scene: Path, output: Path | None, overwrite: bool, quiet: bool) -> None:
     from graflow.schemas import SceneError, load_scene
 
     out = output if output is not None else scene.with_suffix(".nc")
-    if out.resolve() == scene.resolve():
-        raise _error(f"output {str(out)!r} would overwrite the scene file", EXIT_BAD_INPUT)
-    if not out.parent.is_dir():
-        raise _error(f"output directory {str(out.parent)!r} does not exist", EXIT_BAD_INPUT)
+    _check_output(out, scene)
     try:
         scene_obj = load_scene(scene)
     except SceneError as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     except OSError as exc:
         raise _error(f"cannot read scene {str(scene)!r}: {exc}", EXIT_BAD_INPUT) from None
+    warnings = getattr(scene_obj, "input_warnings", list)()
+    for warning in warnings:
+        typer.echo(f"warning: {warning}", err=True)
 
     from graflow import solver
     from graflow.io import gauge_dataset, to_dataset, write_netcdf
@@ -83,11 +161,23 @@ def run(
             result = solver.run(scene_obj, progress=display.run_callback(scene.stem))
     except solver.UnsupportedSceneError as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
-    write_netcdf(out, to_dataset(result), gauge_dataset(result))
-    if result.status == "failed":
+    except solver.MaxStepsExceeded as exc:
+        raise _error(f"{exc} (nothing written)", EXIT_MAX_STEPS) from None
+    failed = result.status == "failed"
+    target = _failed_output(out) if failed and out.exists() and not overwrite else out
+    ds = to_dataset(result)
+    if warnings:
+        ds.attrs["graflow_warnings"] = "; ".join(warnings)
+    try:
+        write_netcdf(target, ds, gauge_dataset(result))
+    except OSError as exc:
+        raise _error(f"cannot write output {str(target)!r}: {exc.strerror or exc}",
+                     EXIT_IO) from None
+    if failed:
         message = result.failure.message if result.failure is not None else "run failed"
         typer.echo(f"run failed: {message}", err=True)
-        typer.echo(f"wrote {out} (up to the last good state)", err=True)
+        kept = f"; {out} is kept (--overwrite replaces it)" if target != out else ""
+        typer.echo(f"wrote {target} (up to the last good state){kept}", err=True)
         raise typer.Exit(EXIT_RUN_FAILED)
     typer.echo(f"wrote {out} ({result.steps} steps, {result.wall_time:.3g} s wall time)")
 

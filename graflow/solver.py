@@ -20,11 +20,20 @@ from graflow.result import FailureDiagnostic, RunResult
 ProgressCallback = Callable[[float, float, int], None]
 
 
-def max_steps_error(num, t: float) -> RuntimeError:
+class MaxStepsExceeded(RuntimeError):
+    """A run used up ``numerics.max_steps`` before its end time (``t``: the time reached)."""
+
+    def __init__(self, message: str, t: float, max_steps: int, end_time: float):
+        super().__init__(message)
+        self.t, self.max_steps, self.end_time = t, max_steps, end_time
+
+
+def max_steps_error(num, t: float) -> MaxStepsExceeded:
     """The error of a run that used up ``numerics.max_steps`` before its end time."""
-    return RuntimeError(
+    return MaxStepsExceeded(
         f"numerics.max_steps = {num.max_steps} reached at t = {t:.6g} s before "
-        f"numerics.end_time = {num.end_time:.6g} s; raise max_steps")
+        f"numerics.end_time = {num.end_time:.6g} s; raise numerics.max_steps",
+        float(t), int(num.max_steps), float(num.end_time))
 
 
 class UnsupportedSceneError(ValueError):
