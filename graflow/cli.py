@@ -133,7 +133,7 @@ def run(
         _run(scene, output, overwrite, quiet)
     except (typer.Exit, typer.Abort):
         raise
-    except Exception as exc:  # noqa: BLE001 - every failure is a clear exit (issue 14)
+    except Exception as exc:  # noqa: BLE001 - every failure is a clear exit, never a traceback
         raise _internal_error(exc) from None
 
 

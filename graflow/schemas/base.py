@@ -61,7 +61,7 @@ def _numpy_scalar(value: Any) -> Any:
     return value
 
 
-# Strict input (issue 14): pydantic's strict mode per field type. A number must be a number
+# Strict input: pydantic's strict mode per field type. A number must be a number
 # (an int or a float, never a bool nor a numeric string: `courant: true`, `limiter_theta: yes`
 # and `courant: "0.4"` are errors); a count must be an integer (`cells: 50.0` is an error); a
 # switch must be a bool (`dilatancy: 1` or `"yes"` is an error). Numpy scalars built in Python
