@@ -89,11 +89,13 @@ class Trapezoid(SchemaModel):
         out = np.zeros_like(x)
         if self.top_start > self.start:
             rise = (x >= self.start) & (x < self.top_start)
-            out = np.where(rise, self.value * (x - self.start) / (self.top_start - self.start), out)
+            # the fraction first: value × (x − start) can underflow for tiny widths and values
+            out = np.where(rise, self.value * ((x - self.start) / (self.top_start - self.start)),
+                           out)
         out = np.where((x >= self.top_start) & (x <= self.top_end), self.value, out)
         if self.end > self.top_end:
             fall = (x > self.top_end) & (x <= self.end)
-            out = np.where(fall, self.value * (self.end - x) / (self.end - self.top_end), out)
+            out = np.where(fall, self.value * ((self.end - x) / (self.end - self.top_end)), out)
         return out
 
 

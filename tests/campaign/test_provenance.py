@@ -71,8 +71,12 @@ def test_a_fresh_process_in_an_unrelated_repository(tmp_path):
         pytest.skip("no git executable")
     code = ("import json; from graflow.campaign.provenance import environment; "
             "print(json.dumps(environment()))")
+    # the same graflow as this process imports (the checkout, where the suite runs from one;
+    # a plain subprocess would import an installed copy instead, which has no git)
+    run_env = os.environ | {"PYTHONPATH": os.pathsep.join(
+        [str(SOURCE.parent), *filter(None, [os.environ.get("PYTHONPATH")])])}
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
-                         text=True, check=True)
+                         text=True, check=True, env=run_env)
     env = json.loads(out.stdout)
     assert env["git_commit"] == graflow_commit() != foreign
     assert env["graflow_source"] == str(SOURCE)
