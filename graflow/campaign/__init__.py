@@ -257,17 +257,21 @@ def _sensitivity(b, results: dict, progress) -> list[dict]:
     from graflow.campaign.resolution import sensitivity_rows
     from graflow.io import to_dataset
 
-    variants = {}
+    variants, unchanged = {}, {}
+    base = b.case.runs()
     for label, update in getattr(b.case, "sensitivities", dict)().items():
         case = b.case.model_copy(update=update)
-        variants[label] = {}
+        variants[label], unchanged[label] = {}, []
         for run, scene in case.runs().items():
             if run not in results:
+                continue
+            if scene == base.get(run):  # the choice cannot act on this run: not run
+                unchanged[label].append(run)
                 continue
             result, _error = _run_one(scene, f"{b.name}/{run}[{label}]", progress)
             if result is not None and result.status == "completed":
                 variants[label][run] = to_dataset(result)
-    return sensitivity_rows(b.name, results, variants)
+    return sensitivity_rows(b.name, results, variants, unchanged)
 
 
 def failed_runs(out_dir: str | Path) -> list[str]:

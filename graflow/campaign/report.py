@@ -82,7 +82,7 @@ def case_section(entry: dict, rows: list[dict], out_dir: Path, data_dir: Path) -
                   "The case rerun with another choice of each value it had to choose (see the "
                   "case's docstring); the change of the final front and profile.", "",
                   "| choice | run | front change [m] | detail |", "|---|---|---:|---|"]
-        lines += [f"| {_cell(r['metric'])} | {r['run']} | {r['value']:.4g} | "
+        lines += [f"| {_cell(r['metric'])} | {r['run']} | {_fmt(r['value'], '.4g')} | "
                   f"{_cell(r['detail'])} |" for r in sens]
     lines += ["", "### Conservation", "",
               "Relative change of the total volume of each phase between the first and the "

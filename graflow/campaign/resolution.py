@@ -60,10 +60,20 @@ def resolution_rows(case_name: str, case, results: dict, fine_results: dict) -> 
     return rows
 
 
-def sensitivity_rows(case_name: str, results: dict, variants: dict[str, dict]) -> list[dict]:
-    """One row per (chosen value, run): how far the final front and profile move."""
+def sensitivity_rows(case_name: str, results: dict, variants: dict[str, dict],
+                     unchanged: dict[str, list[str]] | None = None) -> list[dict]:
+    """One row per (chosen value, run): how far the final front and profile move; a run
+    whose scene the choice leaves unchanged (``unchanged[label]``, not run) gets a row
+    "not applicable" without a value."""
     rows = []
     for label, variant in variants.items():
+        for run in (unchanged or {}).get(label, []):
+            rows.append({col: "" for col in COLUMNS} | {
+                "case": case_name, "run": run, "kind": "sensitivity", "metric": label,
+                "status": "not applicable", "passed": None, "value": None, "units": "m",
+                "detail": f"{label}: leaves this run's scene unchanged (not run)",
+                "description": "change of the final front with another choice of a value the "
+                               "paper leaves open"})
         for run, ds in results.items():
             if run not in variant:
                 continue

@@ -25,10 +25,12 @@ def test_resolution_and_sensitivity_rows_and_report(tmp_path):
     assert all("from 50 to 100 cells" in r["detail"] for r in res)
     assert all("no measurement error" in r["detail"] for r in res)
     sens = {(r["metric"], r["run"]): r for r in rows if r["kind"] == "sensitivity"}
-    # the same configuration moves nothing; a deeper reservoir changes the profile (the
-    # dummy's bed is wet everywhere, so its front does not move)
-    assert sens[("same", "deep")]["value"] == 0.0
-    assert "mean |Δh| 0 m" in sens[("same", "deep")]["detail"]
+    # the same configuration leaves every scene unchanged: not run, "not applicable"; a
+    # deeper reservoir changes the profile (the dummy's bed is wet everywhere, so its front
+    # does not move)
+    assert sens[("same", "deep")]["status"] == "not applicable"
+    assert sens[("same", "deep")]["value"] is None
+    assert "unchanged (not run)" in sens[("same", "deep")]["detail"]
     assert "mean |Δh| 0 m" not in sens[("deeper reservoir", "deep")]["detail"]
     report = (out / "report.md").read_text()
     assert "### Resolution check" in report and "### Sensitivity" in report

@@ -132,3 +132,39 @@ def test_progress_shows_bracketed_labels_and_the_plots(tmp_path, monkeypatch):
     assert err.startswith(kernel_cache.MESSAGE)  # the notice, before any bar
     assert kernel_cache.MESSAGE not in res.stdout
     assert res.stdout == f"wrote {out} (report: {out / 'report.md'})\n"
+
+
+class PartlyApplicableDummy(DummyDamBreak):
+    """A sensitivity that acts on the shallow run only (as the Manning n of the
+    Taylor-Noonan case, which a dry run does not have)."""
+
+    name: ClassVar[str] = "dummy-partly"
+    shallow_factor: float = 0.5
+
+    def runs(self) -> dict:
+        return {"deep": self._scene(self.upstream_depth),
+                "shallow": self._scene(self.shallow_factor * self.upstream_depth)}
+
+    def sensitivities(self) -> dict[str, dict]:
+        return {"shallow 0.4": {"shallow_factor": 0.4}}
+
+
+def test_a_sensitivity_that_leaves_a_run_unchanged_is_not_run(tmp_path):
+    out = tmp_path / "c"
+    with registered(PartlyApplicableDummy):
+        res = runner.invoke(app, ["experiment", PartlyApplicableDummy.name, "--cells", "20",
+                                  "--out", str(out), "--data-dir", str(tmp_path)],
+                            env={"COLUMNS": "250"})
+    assert res.exit_code == 0, res.output
+    name = PartlyApplicableDummy.name
+    assert f"{name}/shallow[shallow 0.4]" in res.stderr
+    assert f"{name}/deep[shallow 0.4]" not in res.stderr  # not run
+    import json
+
+    rows = [r for r in json.loads((out / "metrics.json").read_text())["rows"]
+            if r["kind"] == "sensitivity"]
+    by_run = {r["run"]: r for r in rows}
+    assert by_run["deep"]["status"] == "not applicable" and by_run["deep"]["value"] is None
+    assert by_run["shallow"]["status"] == "ok" and by_run["shallow"]["value"] is not None
+    report_md = (out / "report.md").read_text()
+    assert "| shallow 0.4 | deep | — | shallow 0.4: leaves this run's scene unchanged" in report_md
