@@ -48,6 +48,8 @@ B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2,
 (C_CELL, C_U, C_W, C_ADT, C_X0, C_E1, C_K2Q, C_Q, C_PHI, C_SHEAR, C_S, C_LO, C_HI, C_STATE,
  C_OUT, C_PHI1, C_UG, C_UF, C_UW, C_SHARE, C_LOCKED) = range(12, 33)
 N_KF = 33
+assert (B_UF, B_UW, B_SHARE, B_LOCKED) == tuple(range(B_UG + 1, B_UG + 5))
+assert (C_UF, C_UW, C_SHARE, C_LOCKED) == tuple(range(C_UG + 1, C_UG + 5))
 from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, cells_around,  # noqa: E402
                                       held_span)
 
@@ -95,6 +97,17 @@ def _occupied_range(U, U0, ng, n):
     a, b = _held_span_stack(U)
     a0, b0 = _held_span_stack(U0)
     return cells_around(min(a, a0), max(b, b0), ng, n)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _keep_for_after_basal(kf, row, k, ug, uf, uw, share, locked):
+    """Store what friction_after_basal needs for batch entry k in the five rows of kf from
+    ``row`` (B_UG … B_LOCKED or C_UG … C_LOCKED: velocities, drag share, locking)."""
+    kf[row, k] = ug
+    kf[row + 1, k] = uf
+    kf[row + 2, k] = uw
+    kf[row + 3, k] = share
+    kf[row + 4, k] = 1.0 if locked else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -253,22 +266,14 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             kf[B_U, batch] = u_rel
             kf[B_LOAD, batch] = load_m
             kf[B_CV, batch] = c_v
-            kf[B_UG, batch] = ug
-            kf[B_UF, batch] = uf
-            kf[B_UW, batch] = uw
-            kf[B_SHARE, batch] = share
-            kf[B_LOCKED, batch] = 1.0 if locked else 0.0
+            _keep_for_after_basal(kf, B_UG, batch, ug, uf, uw, share, locked)
             batch += 1
         elif mode == COUPLED:  # the friction at the new speed: also solved at once, below
             kf[C_CELL, coupled] = j
             kf[C_U, coupled] = u_rel
             kf[C_X0, coupled] = x0
             kf[C_ADT, coupled] = a_dt
-            kf[C_UG, coupled] = ug
-            kf[C_UF, coupled] = uf
-            kf[C_UW, coupled] = uw
-            kf[C_SHARE, coupled] = share
-            kf[C_LOCKED, coupled] = 1.0 if locked else 0.0
+            _keep_for_after_basal(kf, C_UG, coupled, ug, uf, uw, share, locked)
             coupled += 1
         else:
             friction_after_basal(e, dt_f, gc, kappa_c[j], ug, uf, us, uw, share, locked,
