@@ -33,13 +33,16 @@ class Numerics(SchemaModel):
     h_min: Real = quantity(
         1e-4, description="thickness below which a cell is treated as dry, in m, in (0, 0.1]", units="m", gt=0.0, le=0.1
     )
+    # the bound admits geotechnical-centrifuge models: 1000 m s-2 is about 100 g (the Webb
+    # et al. 2024 column collapses reach 28.1 g = 275.4 m s-2)
     gravity: Real = quantity(
         9.81,
-        description="gravitational acceleration, in m s-2, in (0, 100]",
+        description="gravitational acceleration, in m s-2, in (0, 1000] (about 100 g: "
+        "centrifuge models)",
         units="m s-2",
         symbol="g",
         gt=0.0,
-        le=100.0,
+        le=1000.0,
     )
     end_time: Real = quantity(description="simulated end time, in s, > 0", units="s", gt=0.0)
     output_interval: Real | None = quantity(
