@@ -71,6 +71,31 @@ class ExperimentCase(BaseModel):
         """Gauge name → position [m] (empty: no gauge plot)."""
         return {}
 
+    def metric_rows(self, results: dict, variants: dict[str, dict] | None = None
+                    ) -> list[dict]:
+        """Further rows of the campaign's metrics (:func:`metric_row`; the campaign fills in
+        the case): with ``variants`` None from the runs' ``results`` (run → xr.Dataset), else
+        from the :meth:`sensitivities` reruns (label → run → xr.Dataset). Default: none."""
+        return []
+
+    def report_sections(self, entry: dict, rows: list[dict], out_dir) -> list[str]:
+        """Further markdown lines of the case's section of report.md (``entry``: the case's
+        campaign record, its runs' NetCDF files under ``out_dir``; ``rows``: its metrics).
+        A case may write plots under ``out_dir`` and link them. Default: none."""
+        return []
+
+
+def metric_row(run: str | None, kind: str, metric: str, status: str, value: float | None,
+               units: str = "", detail: str = "", score: dict | None = None) -> dict:
+    """A row for :meth:`ExperimentCase.metric_rows` (the columns of
+    graflow.campaign.metrics.COLUMNS; ``score``: the numbers behind it, kept in metrics.json)."""
+    out = {"case": "", "run": run, "kind": kind, "metric": metric, "status": status,
+           "passed": None, "value": value, "units": units, "detail": detail,
+           "description": ""}
+    if score is not None:
+        out["score"] = score
+    return out
+
 
 def register(cls: type[ExperimentCase]) -> type[ExperimentCase]:
     REGISTRY[cls.name] = cls

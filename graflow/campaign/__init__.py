@@ -74,17 +74,21 @@ def default_out_dir(names: Sequence[str]) -> Path:
     return Path("campaigns") / "+".join(names)
 
 
-def build_cases(names: Sequence[str], cells: int | None = None) -> list[BuiltCase]:
-    """Resolve ``names`` and build every case and scene (nothing is run or written)."""
+def build_cases(names: Sequence[str], cells: int | None = None,
+                options: dict | None = None) -> list[BuiltCase]:
+    """Resolve ``names`` and build every case and scene (nothing is run or written);
+    ``options``: case fields set on every case (a run selection: --runs and its filters)."""
     experiments = load_experiments()
-    return [build_case(n, cells, experiments) for n in resolve_names(list(names), experiments)]
+    return [build_case(n, cells, experiments, options)
+            for n in resolve_names(list(names), experiments)]
 
 
 def _config(built: list[BuiltCase], names: Sequence[str], cells: int | None,
-            data_dir: Path) -> dict:
+            data_dir: Path, options: dict | None = None) -> dict:
     return {
         "requested": list(names),
         "cells_override": cells,
+        "case_options": options or {},
         "data_dir": str(data_dir),
         "cases": {
             b.name: {
@@ -133,7 +137,8 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
                  data_dir: str | Path = Path("data"),
                  progress: CampaignProgress | None = None,
                  resolution_check: bool = True,
-                 phase_progress: PhaseProgress | None = None) -> Path:
+                 phase_progress: PhaseProgress | None = None,
+                 options: dict | None = None) -> Path:
     """Run the experiments ``names`` (case names or aliases) into ``out_dir``; returns it.
 
     ``cells`` overrides each case's default resolution; measured curves are looked up in
@@ -148,13 +153,13 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
 
     out = Path(out_dir)
     data = Path(data_dir)
-    built = build_cases(names, cells)  # may raise: nothing written yet
+    built = build_cases(names, cells, options)  # may raise: nothing written yet
 
     _RUNS.clear()  # results are shared within this campaign only
     start = utc_now()
     env = environment()
     out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "config.json", _config(built, names, cells, data))
+    write_json(out / "config.json", _config(built, names, cells, data, options))
 
     rows: list[dict] = []
     entries: list[dict] = []
@@ -191,6 +196,7 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
             results[run], gauges[run] = ds, gds
             info["file"] = nc.relative_to(out).as_posix()
         case_rows = signature_rows(b.name, b.case, results)
+        case_rows += _case_rows(b, results, None)
         if resolution_check:
             case_rows += _resolution(b, results, progress)
             case_rows += _sensitivity(b, results, progress)
@@ -271,7 +277,23 @@ def _sensitivity(b, results: dict, progress) -> list[dict]:
             result, _error = _run_one(scene, f"{b.name}/{run}[{label}]", progress)
             if result is not None and result.status == "completed":
                 variants[label][run] = to_dataset(result)
-    return sensitivity_rows(b.name, results, variants, unchanged)
+    return sensitivity_rows(b.name, results, variants, unchanged) + _case_rows(
+        b, results, variants)
+
+
+def _case_rows(b, results: dict, variants: dict | None) -> list[dict]:
+    """The case's own metric rows (ExperimentCase.metric_rows); a hook that raises is
+    reported as one error row."""
+    from graflow.campaign.metrics import row
+
+    hook = getattr(b.case, "metric_rows", None)
+    if hook is None:
+        return []
+    try:
+        return [r | {"case": b.name} for r in hook(results, variants)]
+    except Exception as exc:  # noqa: BLE001 - reported in the metrics, not fatal
+        return [row(b.name, None, "comparison", "metric_rows", "error",
+                    detail=f"metric_rows() raised {type(exc).__name__}: {exc}")]
 
 
 def failed_runs(out_dir: str | Path) -> list[str]:

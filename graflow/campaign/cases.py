@@ -111,9 +111,11 @@ def min_cells(experiments: ModuleType | None = None) -> int:
     return 1
 
 
-def build_case(name: str, cells: int | None, experiments: ModuleType | None = None) -> BuiltCase:
-    """Instantiate case ``name`` (``cells`` overrides its default resolution) and build its
-    scenes; raises :class:`CaseBuildError` with the message of whatever failed."""
+def build_case(name: str, cells: int | None, experiments: ModuleType | None = None,
+               options: dict | None = None) -> BuiltCase:
+    """Instantiate case ``name`` (``cells`` overrides its default resolution, ``options``
+    sets further case fields: a run selection) and build its scenes; raises
+    :class:`CaseBuildError` with the message of whatever failed."""
     from pydantic import ValidationError
 
     from graflow.schemas import Scene, SceneError
@@ -124,6 +126,10 @@ def build_case(name: str, cells: int | None, experiments: ModuleType | None = No
     if cells is not None and cells < minimum:
         raise CaseBuildError(f"cells: must be >= {minimum} (got {cells})")
     kwargs = {} if cells is None else {"cells": cells}
+    unknown = sorted(set(options or {}) - set(getattr(cls, "model_fields", {})))
+    if unknown:
+        raise CaseBuildError(f"experiment {name!r} has no run selection ({', '.join(unknown)})")
+    kwargs.update(options or {})
     try:
         case = cls(**kwargs)
     except ValidationError as exc:

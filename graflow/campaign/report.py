@@ -109,6 +109,9 @@ def case_section(entry: dict, rows: list[dict], out_dir: Path, data_dir: Path) -
         lines += [f"| {r['run']} | {r['metric']} | {r['value']:.3g} | {_cell(r['detail'])} |"
                   for r in pore]
 
+    extra = getattr(case, "report_sections", None)  # the case's own sections, if any
+    if extra is not None:
+        lines += ["", *extra(entry, rows, out_dir)]
     lines += ["", "### Plots", ""]
     for run, paths in entry["plots"].items():
         if not paths:
