@@ -23,7 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from graflow.result import RunResult
     from graflow.schemas import Scene
 
-__all__ = ["SimulationFailed", "__version__", "simulate"]
+__all__ = ["SimulationFailed", "__version__", "simulate", "sweep"]
 
 
 class SimulationFailed(RuntimeError):
@@ -57,3 +57,6 @@ def simulate(scene: "Scene | Mapping | str | Path", progress=None) -> "xr.Datase
     if result.status == "failed":
         raise SimulationFailed(result, dataset)
     return dataset
+
+
+from graflow import sweep  # noqa: E402 - the callable package: graflow.sweep(spec, output)

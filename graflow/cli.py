@@ -217,8 +217,17 @@ def plot(
 
 
 @app.command()
-def schema() -> None:
-    """Print the JSON Schema of scene files."""
+def schema(
+    sweep_spec: Annotated[bool, typer.Option(
+        "--sweep", help="Print the JSON Schema of sweep spec files (graflow sweep) instead.")
+    ] = False,
+) -> None:
+    """Print the JSON Schema of scene files (or, with --sweep, of sweep specs)."""
+    if sweep_spec:
+        from graflow.sweep.spec import sweep_json_schema
+
+        typer.echo(json.dumps(sweep_json_schema(), indent=2, ensure_ascii=False))
+        return
     from graflow.schemas import scene_json_schema
 
     typer.echo(json.dumps(scene_json_schema(), indent=2, ensure_ascii=False))
@@ -301,6 +310,78 @@ def experiment(
         typer.echo(f"wrote {directory} (see {directory / 'report.md'})", err=True)
         raise typer.Exit(EXIT_RUN_FAILED)
     typer.echo(f"wrote {directory} (report: {directory / 'report.md'})")
+
+
+@app.command()
+def sweep(
+    spec: Annotated[Path, typer.Argument(help="Sweep spec file (YAML, TOML or JSON; "
+                                              "graflow schema --sweep).")],
+    output: Annotated[Optional[Path], typer.Option(  # noqa: UP007
+        "--output", "-o", help="Output NetCDF file (its members' results are kept in "
+                               "OUT.store next to it).",
+        show_default="SPEC with suffix .nc")] = None,
+    workers: Annotated[Optional[int], typer.Option(  # noqa: UP007
+        "--workers", "-w", help="Worker processes of the local dask cluster (0: run in "
+                                "this process).", show_default="one per core", min=0)] = None,
+    scheduler: Annotated[Optional[str], typer.Option(  # noqa: UP007
+        "--scheduler", help="Address of a running dask scheduler to submit to.",
+        show_default="$GRAFLOW_SCHEDULER, else a local cluster")] = None,
+    retry_failed: Annotated[bool, typer.Option(
+        "--retry-failed", help="Rerun the members recorded as failed or blown up.")] = False,
+    quiet: Annotated[bool, typer.Option(
+        "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
+) -> None:
+    """Run a parameter sweep into one labelled CF-NetCDF file (resumable)."""
+    try:
+        _sweep(spec, output, workers, scheduler, retry_failed, quiet)
+    except (typer.Exit, typer.Abort):
+        raise
+    except Exception as exc:  # noqa: BLE001 - every failure is a clear exit, never a traceback
+        raise _internal_error(exc) from None
+
+
+def _sweep(spec: Path, output: Path | None, workers: int | None, scheduler: str | None,
+           retry_failed: bool, quiet: bool) -> None:
+    from graflow import sweep as sweeps
+    from graflow.sweep.spec import SweepSpecError
+
+    out = output if output is not None else spec.with_suffix(".nc")
+    _check_output(out, spec)
+    try:
+        plan = sweeps.plan_sweep(spec)
+    except SweepSpecError as exc:
+        raise _error(str(exc), EXIT_BAD_INPUT) from None
+    store = sweeps.default_store(out)
+    if store.exists() and not store.is_dir():
+        raise _error(f"store {str(store)!r} exists and is not a directory", EXIT_BAD_INPUT)
+    with Display(quiet) as display:
+        display.note(f"{len(plan.members)} members ({plan.design}: "
+                     + " × ".join(f"{a.name} {len(a.values)}" for a in plan.axes) + ")"
+                     if plan.design == "grid" else
+                     f"{len(plan.members)} members ({plan.design} over "
+                     + ", ".join(a.name for a in plan.axes) + ")")
+        display.compiling(m.scene for m in plan.members)
+        try:
+            outcome = sweeps.run_sweep(spec, out, workers=workers, scheduler=scheduler,
+                                       retry_failed=retry_failed, plan=plan,
+                                       count=display.count, note=display.note)
+        except OSError as exc:
+            raise _error(f"cannot write output {str(out)!r} or its store: "
+                         f"{exc.strerror or exc}", EXIT_IO) from None
+    counts = outcome.statuses
+    summary = ", ".join(f"{n} {s.replace('_', ' ')}" for s, n in counts.items() if n)
+    ran = (f"{outcome.summary.ran} run, {outcome.summary.reused} from the store"
+           if outcome.summary.reused else f"{outcome.summary.ran} run")
+    line = f"wrote {out} ({len(plan.members)} members: {summary}; {ran}; store {store})"
+    if counts.get("completed", 0) != len(plan.members):
+        bad = outcome.dataset["member_status"].values.ravel()
+        diagnostics = outcome.dataset["member_diagnostic"].values.ravel()
+        for member, (code, text) in enumerate(zip(bad, diagnostics)):
+            if code != 0:
+                typer.echo(f"member {member}: {text}", err=True)
+        typer.echo(line, err=True)
+        raise typer.Exit(EXIT_RUN_FAILED)
+    typer.echo(line)
 
 
 def _floats(text: str | None, name: str, kind=float) -> tuple | None:
