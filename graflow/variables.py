@@ -30,6 +30,9 @@ class VariableSpec:
     ``"station"`` (gauge stations) or ``"time"``.  ``attrs`` holds further CF attributes
     (``axis``, ``cf_role``, ``flag_values``/``flag_meanings``) as ``(key, value)`` pairs;
     ``dtype`` is the numpy dtype of the values (string labels: ``"str"``).
+    ``coordinates`` is the CF ``coordinates`` attribute of the variable in the root group:
+    the auxiliary coordinates that place its values in the horizontal/vertical frame (every
+    name listed there is an auxiliary coordinate, see :data:`AUXILIARY_COORDINATES`).
     ``missing_where_thin`` names the thickness variable of the layer the value describes:
     where that layer is not thicker than the scene's h_min it is absent, and the value is
     missing (NaN in the :mod:`graflow.io.cf` datasets, :data:`FILL_VALUE` on disk).
@@ -46,6 +49,7 @@ class VariableSpec:
     attrs: tuple[tuple[str, object], ...] = ()
     dtype: str = "float64"  # e.g. "int8" for a flag variable (with flag_values/meanings)
     missing_where_thin: str = ""
+    coordinates: str = ""
 
     def cf_attrs(self) -> dict[str, object]:
         """The NetCDF attributes of the variable, in a stable order."""
@@ -113,7 +117,7 @@ _ROWS: list[VariableSpec] = [
     VariableSpec("bed_horizontal_position", "m", "horizontal position of the bed", X,
                  symbol="X", description="X = ∫ cos ζ dx"),
     VariableSpec("bed_elevation", "m", "elevation of the bed", X, symbol="Z",
-                 description="Z = -∫ sin ζ dx"),
+                 description="Z = -∫ sin ζ dx", attrs=(("positive", "up"),)),
     # --- solver fields (time, x): the keys of RunResult.fields ----------------------
     VariableSpec("mixture_layer_thickness", "m", "saturated mixture layer thickness", TX,
                  symbol="h^m", description="thickness of the saturated grain-fluid mixture "
@@ -182,7 +186,8 @@ def _surface_rows(prefix: str, what: str, symbol: str, height: str) -> list[Vari
                      f"horizontal position of the {what}", TX, symbol=f"X_{symbol}",
                      description=f"horizontal coordinate of the {point}"),
         VariableSpec(f"{prefix}_elevation", "m", f"elevation of the {what}", TX,
-                     symbol=f"Z_{symbol}", description=f"vertical coordinate of the {point}"),
+                     symbol=f"Z_{symbol}", description=f"vertical coordinate of the {point}",
+                     attrs=(("positive", "up"),)),
     ]
 
 
@@ -223,11 +228,38 @@ _ROWS += [
                         ("units_metadata", "leap_seconds: none"))),
 ]
 
+#: the auxiliary coordinates of a variable over x that has no others: the bed point of its
+#: cell in the horizontal/vertical frame
+BED_POINT = "bed_horizontal_position bed_elevation"
+
+
+def _with_coordinates(spec: VariableSpec) -> VariableSpec:
+    """``spec`` with its CF ``coordinates``: the elevation of the bed or of a surface is
+    placed by that line's own horizontal position, every other variable over x (but the
+    horizontal positions themselves) by the bed point of its cell."""
+    from dataclasses import replace
+
+    if spec.coordinates or "x" not in spec.dims or spec.name == "x":
+        return spec
+    if spec.name.endswith("_elevation"):  # the bed or a surface: Z(X) of that line
+        return replace(spec, coordinates=spec.name.removesuffix("_elevation")
+                       + "_horizontal_position")
+    if spec.name.endswith("_horizontal_position"):
+        return spec
+    return replace(spec, coordinates=BED_POINT)
+
+
+_ROWS = [_with_coordinates(spec) for spec in _ROWS]
 VARIABLES: dict[str, VariableSpec] = {spec.name: spec for spec in _ROWS}
 assert len(VARIABLES) == len(_ROWS), "duplicate variable names in the table"
 
 #: the static bed-geometry variables (dims (x)), attributes of the same name on RunResult
 STATIC = tuple(n for n, s in VARIABLES.items() if s.dims == X and n != "x")
+#: the variables named in some variable's ``coordinates``: coordinates (not data variables)
+#: of the root dataset, as xarray reads them from the file
+AUXILIARY_COORDINATES = tuple(dict.fromkeys(
+    c for s in VARIABLES.values() for c in s.coordinates.split()))
+assert all(c in VARIABLES for c in AUXILIARY_COORDINATES)
 #: dims of a solver field sampled at the gauges
 GAUGE_DIMS = ("station", "gauge_time")
 
@@ -243,6 +275,12 @@ _INTRO = """\
 * the root group holds the coordinates `x` and `time`, the static bed geometry (`x`)
   and the gridded fields (`time`, `x`); only the layers present in the scene are written
   (a mixture run writes all three layers, the basal pressures and `flow_regime`);
+* auxiliary coordinates (CF `coordinates` attribute, column *coordinates* below): every
+  variable over `x` is placed by the bed point of its cell, `bed_horizontal_position` X
+  and `bed_elevation` Z; the elevation of the bed and of each surface (free surface, top of
+  each layer) by that line's own horizontal position, so a CF tool draws Z_s against X_s;
+  the elevations carry `positive = "up"`; xarray reads every variable named there as a
+  coordinate (in memory, `graflow.simulate` gives the same split);
 * layers stack from the bed upwards: saturated mixture, pure grains, pure fluid; the
   top surface of each present layer and the free surface (top of the stack) are derived;
 * `flow_regime` is a CF flag variable: `int8`, no `units`, `flag_values` 0 to 5 and
@@ -257,6 +295,17 @@ _INTRO = """\
 * the group `gauges` (present only when the scene has gauges) is a CF discrete sampling
   geometry with `featureType = "timeSeries"`: dimensions `station` and `gauge_time`,
   the solver fields sampled at the stations with dims (`station`, `gauge_time`);
+* the geometry, in global attributes: `graflow_geometry` (`cartesian`, a plane flow per
+  unit width, or `axisymmetric`, x the radius r from the axis on a level bed),
+  `graflow_geometry_comment`, `graflow_x_coordinate` (what x is: `distance along the bed`
+  or `radius r: …`, also the `long_name` of `x` in an axisymmetric file),
+  `graflow_bed_kind` (`constant`, `segments`, `table`) and the range of the bed inclination
+  in degrees, `graflow_bed_inclination_min_deg` and `graflow_bed_inclination_max_deg`
+  (the inclination of each cell is `bed_inclination`, in radian);
+* with gauges, the root names their group, `graflow_gauge_group = "gauges"`, and the
+  stations, `graflow_gauge_stations` (comma-separated): a tool that shows only the root
+  group (ncview, `xr.open_dataset(path)`) says where the time series are
+  (`xr.open_dataset(path, group="gauges")`);
 * global attributes: `Conventions`, `title`, `source`, `history`, `references`,
   `graflow_version`, `graflow_scene` (the full scene as JSON), `graflow_paths`,
   `graflow_time_integrator` (the integrator used: `auto` resolved by path),
@@ -270,6 +319,24 @@ Times are elapsed simulated seconds; CF requires a reference epoch, so the units
 The upward bed normal is (sin ζ, cos ζ), so a surface at height H above the bed lies at
 (X + H sin ζ, Z + H cos ζ) in the horizontal/vertical frame.
 
+What generic tools show (checked on a Stoker, a saturated-column and an axisymmetric
+file with gauges):
+
+* `ncdump -h`: the `coordinates` attribute of every variable, `positive = "up"` on the
+  elevations, the geometry and gauge global attributes, and the group `gauges` with its
+  `featureType = "timeSeries"` and `coordinates = "station_name station_x"`;
+* `gdalinfo` (GDAL 3.6): every global attribute (`NC_GLOBAL#graflow_geometry=…`,
+  `NC_GLOBAL#graflow_gauge_group=gauges`) and those of the group (`/gauges/NC_GLOBAL#
+  featureType=timeSeries`), one subdataset per field; `gdalinfo NETCDF:"run.nc":VAR` gives a
+  band of the field with its `coordinates`; `gdalmdiminfo` lists the group `gauges` and
+  each array with its dimensions, unit and attributes;
+* cf_xarray (0.11): axes X (`x`) and T (`time`), the vertical coordinate `bed_elevation`
+  (`ds.cf["vertical"]`), each field's auxiliary coordinates; in the group, the discrete
+  sampling geometry with `timeseries_id` `station_name` and the time `gauge_time`;
+* the IOOS compliance checker (`cchecker.py --test cf:1.11`): no error, one warning (its
+  §4.2 longitude test takes any `axis = "X"` coordinate for a longitude); it does not
+  descend into groups: the gauge group written as a file of its own has no error either.
+
 """
 
 
@@ -280,13 +347,16 @@ def _cell(text: str) -> str:
 def markdown_table() -> str:
     """The text of ``docs/output-format.md``, generated from :data:`VARIABLES`."""
     lines = [
-        "| name | dims | units | symbol | long_name | standard_name | description |",
-        "|---|---|---|---|---|---|---|",
+        "| name | dims | units | symbol | long_name | standard_name | coordinates "
+        "| description |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for s in VARIABLES.values():
         dims = ", ".join(s.dims)
+        coords = " ".join(f"`{c}`" for c in s.coordinates.split())
         lines.append(
             f"| `{s.name}` | ({dims}) | `{s.units}` | {_cell(s.symbol)} | "
-            f"{_cell(s.long_name)} | {s.standard_name or ''} | {_cell(s.description)} |"
+            f"{_cell(s.long_name)} | {s.standard_name or ''} | {coords} | "
+            f"{_cell(s.description)} |"
         )
     return _INTRO + "\n".join(lines) + "\n"

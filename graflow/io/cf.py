@@ -1,7 +1,13 @@
 """RunResult -> CF-annotated xarray Datasets (pure: no I/O, no encoding choices).
 
 Attributes come from :data:`graflow.variables.VARIABLES` only; encodings (dtype,
-compression, fill values) live in :mod:`graflow.io.netcdf`.  Any subset of the table's
+compression, fill values) live in :mod:`graflow.io.netcdf`, but for the CF ``coordinates``
+attribute of each root variable (the table's ``coordinates``), which is kept in the
+variable's ``encoding`` as xarray keeps it when it reads a file.  The variables named there
+(the bed's and the surfaces' horizontal positions, the bed elevation) are coordinates of the
+root dataset, as they are when xarray reads the file back.  The root's global attributes
+describe the geometry (``graflow_geometry``, ``graflow_x_coordinate``, the bed) and name the
+gauge group when there are gauges.  Any subset of the table's
 (time, x) variables may be present (the layers a run has, the mixture diagnostics, the
 int8 ``flow_regime`` flag); layer tops are stacked from the bed per
 :data:`graflow.variables.LAYERS` (mixture, grains, fluid).
@@ -20,8 +26,10 @@ import numpy as np
 import xarray as xr
 
 from graflow._version import __version__
+from graflow.io.netcdf import GAUGE_GROUP
 from graflow.result import RunResult
 from graflow.variables import (
+    AUXILIARY_COORDINATES,
     GAUGE_DIMS,
     LAYERS,
     STATIC,
@@ -48,9 +56,14 @@ def surface_in_horizontal_frame(
 
 
 def _var(name: str, data, dims: tuple[str, ...] | None = None) -> xr.Variable:
+    """The variable ``name`` of the table; on its own dims (the root group) with its CF
+    ``coordinates`` in its encoding, on other ``dims`` (the gauges) without."""
     spec = VARIABLES[name]
     values = np.array(data, dtype=spec.dtype)  # a copy, in the table's dtype
-    return xr.Variable(dims or spec.dims, values, attrs=spec.cf_attrs())
+    var = xr.Variable(dims or spec.dims, values, attrs=spec.cf_attrs())
+    if spec.coordinates and dims is None:
+        var.encoding["coordinates"] = spec.coordinates
+    return var
 
 
 def _check_field(name: str, shape: tuple[int, ...], array: np.ndarray, where: str) -> None:
@@ -109,6 +122,48 @@ def _integrator(scene) -> str | None:
         return None
 
 
+X_MEANING = {"cartesian": "distance along the bed",
+             "axisymmetric": "radius r: distance from the axis along the level bed"}
+GEOMETRY_COMMENT = {
+    "cartesian": "plane flow per unit width over a bed in the vertical (X, Z) plane; x is "
+                 "the distance along the bed",
+    "axisymmetric": "radially spreading flow around a vertical axis at x = 0 on a level "
+                    "bed; x is the radius r",
+}
+
+
+def geometry_of(scene) -> str:
+    """``cartesian`` or ``axisymmetric``: the scene's domain geometry (``cartesian`` for a
+    scene without a domain)."""
+    return str(getattr(getattr(scene, "domain", None), "geometry", "cartesian"))
+
+
+def _geometry_attrs(result: RunResult) -> dict[str, object]:
+    """Global attributes that describe the geometry: kind, meaning of x, the bed."""
+    geometry = geometry_of(result.scene)
+    zeta = np.degrees(np.asarray(result.bed_inclination, dtype=float))
+    attrs: dict[str, object] = {
+        "graflow_geometry": geometry,
+        "graflow_geometry_comment": GEOMETRY_COMMENT.get(geometry, geometry),
+        "graflow_x_coordinate": X_MEANING.get(geometry, "distance along the bed"),
+    }
+    bed = getattr(result.scene, "bed", None)
+    if bed is not None and getattr(bed, "kind", None):
+        attrs["graflow_bed_kind"] = str(bed.kind)
+    if zeta.size:
+        attrs["graflow_bed_inclination_min_deg"] = float(np.min(zeta))
+        attrs["graflow_bed_inclination_max_deg"] = float(np.max(zeta))
+    return attrs
+
+
+def _gauge_attrs(result: RunResult) -> dict[str, object]:
+    """Root attributes that lead to the gauge group (none without gauges)."""
+    if not result.gauge_names:
+        return {}
+    return {"graflow_gauge_group": GAUGE_GROUP,
+            "graflow_gauge_stations": ", ".join(str(n) for n in result.gauge_names)}
+
+
 def _global_attrs(result: RunResult) -> dict[str, object]:
     scene = result.scene
     attrs: dict[str, object] = {"Conventions": CONVENTIONS, "title": str(scene.title)}
@@ -127,6 +182,7 @@ def _global_attrs(result: RunResult) -> dict[str, object]:
         "graflow_steps": int(result.steps),
         "graflow_wall_time_s": float(result.wall_time),
     }
+    attrs |= _geometry_attrs(result) | _gauge_attrs(result)
     if _integrator(scene) is not None:
         attrs["graflow_time_integrator"] = _integrator(scene)
     if result.status == "failed":
@@ -178,10 +234,12 @@ def to_dataset(result: RunResult) -> xr.Dataset:
         data_vars[f"{prefix}_horizontal_position"] = _var(f"{prefix}_horizontal_position", Xs)
         data_vars[f"{prefix}_elevation"] = _var(f"{prefix}_elevation", Zs)
 
-    coords = {
-        "x": _var("x", result.x),
-        "time": _var("time", result.times),
-    }
+    x = _var("x", result.x)
+    geometry = geometry_of(result.scene)
+    if geometry == "axisymmetric":  # x is the radius
+        x.attrs["long_name"] = X_MEANING[geometry]
+    coords = {"x": x, "time": _var("time", result.times)}
+    coords |= {n: data_vars.pop(n) for n in AUXILIARY_COORDINATES if n in data_vars}
     return xr.Dataset(data_vars, coords=coords, attrs=_global_attrs(result))
 
 

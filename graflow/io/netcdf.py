@@ -70,7 +70,8 @@ def _encoding(ds: xr.Dataset) -> dict[str, dict[str, object]]:
             e["dtype"] = "float64"  # never downcast
         elif np.issubdtype(var.dtype, np.integer):  # flags keep their (table) dtype
             e["dtype"] = var.dtype
-        if name in ds.data_vars:
+        if name in ds.data_vars or (name not in ds.dims and var.dtype.kind != "U"):
+            # data and auxiliary coordinates (X, Z, the surfaces' X), not strings
             e |= {"zlib": True, "complevel": COMPLEVEL, "shuffle": True}
         enc[str(name)] = e
     return enc

@@ -300,3 +300,117 @@ def test_output_fields_keeps_the_raw_arrays_and_fraction_without_thickness():
     np.testing.assert_array_equal(output_fields(alone, H_MIN)[
         "grain_layer_solid_volume_fraction"], alone["grain_layer_solid_volume_fraction"])
     assert np.isnan(out["grain_layer_solid_volume_fraction"]).any()
+
+
+# --- coordinates, geometry and gauges as generic tools see them ------------------------
+
+def test_auxiliary_coordinates_are_declared_and_read_back_as_coordinates(tmp_path):
+    import xarray as xr
+
+    from graflow.io import write_netcdf
+    from graflow.variables import AUXILIARY_COORDINATES
+
+    main, gauges = to_datasets(mixture_result())
+    for name in AUXILIARY_COORDINATES:
+        assert name in main.coords and name not in main.data_vars, name
+    assert main["grain_layer_thickness"].encoding["coordinates"] == (
+        "bed_horizontal_position bed_elevation")
+    assert main["bed_inclination"].encoding["coordinates"] == (
+        "bed_horizontal_position bed_elevation")
+    for surface in ("free_surface", "mixture_layer_top", "grain_layer_top", "fluid_layer_top",
+                    "bed"):
+        assert main[f"{surface}_elevation"].encoding["coordinates"] == (
+            f"{surface}_horizontal_position")
+    assert all("coordinates" not in v.encoding for v in gauges.variables.values())
+    path = write_netcdf(tmp_path / "run.nc", main, gauges)
+    import netCDF4
+
+    with netCDF4.Dataset(path) as nc:
+        assert nc["fluid_layer_velocity"].coordinates == "bed_horizontal_position bed_elevation"
+        assert nc["grain_layer_top_elevation"].coordinates == (
+            "grain_layer_top_horizontal_position")
+        assert "coordinates" not in nc.ncattrs()  # no xarray-only global coordinates
+        assert nc.graflow_gauge_group == "gauges" and "gauges" in nc.groups
+        assert nc.graflow_gauge_stations == "upstream, downstream"
+    with xr.open_dataset(path, decode_times=False) as ds:  # plain xarray, default decoding
+        assert set(AUXILIARY_COORDINATES) <= set(ds.coords)
+        # a surface can be drawn by its own horizontal position, as any CF tool would
+        surf = ds["free_surface_elevation"].isel(time=-1)
+        np.testing.assert_array_equal(surf["free_surface_horizontal_position"],
+                                      main["free_surface_horizontal_position"][-1])
+
+
+def test_geometry_is_in_the_global_attributes():
+    ds = to_dataset(synthetic_result(gauges=False))
+    assert ds.attrs["graflow_geometry"] == "cartesian"
+    assert ds.attrs["graflow_x_coordinate"] == "distance along the bed"
+    zeta = np.degrees(0.6 - 0.1 * np.linspace(0.0, 4.0, 40))
+    assert ds.attrs["graflow_bed_inclination_max_deg"] == pytest.approx(zeta.max())
+    assert ds.attrs["graflow_bed_inclination_min_deg"] == pytest.approx(zeta.min())
+    assert "graflow_gauge_group" not in ds.attrs  # no gauges
+
+
+AXISYMMETRIC = {
+    "domain": {"length": 0.3, "cells": 60, "left": "wall", "right": "outflow",
+               "geometry": "axisymmetric"},
+    "fluid": {"density": 1000.0, "viscosity": 1e-3, "manning_n": 0.0},
+    "initial": {"fluid_layer": {"thickness": {
+        "background": 0.0, "shapes": [{"kind": "box", "start": 0.0, "end": 0.05,
+                                       "value": 0.05}]}}},
+    "numerics": {"end_time": 0.05, "output_interval": 0.025},
+    "gauges": {"interval": 0.01, "stations": [{"name": "r10cm", "x": 0.1}]},
+}
+TWO_PHASE = {
+    "domain": {"length": 0.2, "cells": 40, "left": "wall", "right": "wall"},
+    "fluid": {"density": 1000.0, "viscosity": 1e-3, "manning_n": 0.0},
+    "grains": {"diameter": 1e-3, "density": 2650.0, "volume_fraction": 0.6,
+               "rheology": {"kind": "mu_i", "mu1": 0.595, "mu2": 0.895}},
+    "initial": {"mixture_layer": {
+        "thickness": {"shapes": [{"kind": "box", "start": 0.0, "end": 0.05, "value": 0.03}]},
+        "solid_volume_fraction": {"background": 0.6}}},
+    "numerics": {"end_time": 0.05, "output_interval": 0.025, "h_min": 1e-3},
+    "gauges": {"interval": 0.01, "stations": [{"name": "middle", "x": 0.1}]},
+}
+
+
+def _real_output(kind: str, tmp_path):
+    """A file written from a real (small) run: single medium (Stoker, with a gauge),
+    two-phase (a saturated column, with a gauge) or axisymmetric (with a gauge)."""
+    from pathlib import Path
+
+    from graflow.io import write_netcdf
+    from graflow.schemas import load_scene, parse_scene
+    from graflow.solver import run
+
+    if kind == "single_medium":
+        scene = load_scene(Path(__file__).resolve().parents[2] / "experiments" / "scenes"
+                           / "dam_break_wet.yaml")
+    else:
+        scene = parse_scene(AXISYMMETRIC if kind == "axisymmetric" else TWO_PHASE)
+    result = run(scene)
+    assert result.status == "completed"
+    main, gauges = to_datasets(result)
+    return write_netcdf(tmp_path / f"{kind}.nc", main, gauges), main, gauges
+
+
+@pytest.mark.parametrize("kind", ["single_medium", "two_phase", "axisymmetric"])
+def test_real_outputs_and_their_gauges_pass_the_cf_checker(tmp_path, kind):
+    from test_netcdf import _cchecker, _failures
+
+    from graflow.io import write_netcdf
+
+    path, main, gauges = _real_output(kind, tmp_path)
+    report = _cchecker(path)
+    assert report["high_count"] == 0, _failures(report["high_priorities"])
+    # the checker does not descend into groups: the gauge group checked as a root file
+    flat = write_netcdf(tmp_path / "gauges.nc",
+                        gauges.assign_attrs(Conventions="CF-1.11", history="test"))
+    report = _cchecker(flat)
+    assert report["high_count"] == 0, _failures(report["high_priorities"])
+    geometry = "axisymmetric" if kind == "axisymmetric" else "cartesian"
+    assert main.attrs["graflow_geometry"] == geometry
+    assert main.attrs["graflow_gauge_group"] == "gauges"
+    if kind == "axisymmetric":
+        assert main["x"].attrs["long_name"].startswith("radius r")
+        assert main.attrs["graflow_x_coordinate"].startswith("radius r")
+        assert main.attrs["graflow_bed_inclination_max_deg"] == 0.0

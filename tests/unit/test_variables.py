@@ -114,3 +114,19 @@ def test_flow_regime_is_a_cf_flag_variable():
     np.testing.assert_array_equal(attrs["flag_values"], [0, 1, 2, 3, 4, 5])
     assert attrs["flag_meanings"] == " ".join(FLOW_REGIMES)
     assert len(attrs["flag_meanings"].split()) == len(attrs["flag_values"])
+
+
+def test_coordinates_name_existing_variables_of_the_same_dims_or_fewer():
+    from graflow.variables import AUXILIARY_COORDINATES
+
+    assert set(AUXILIARY_COORDINATES) == {
+        "bed_horizontal_position", "bed_elevation", "free_surface_horizontal_position",
+        *(f"{lay.name}_top_horizontal_position" for lay in LAYERS)}
+    for name, spec in VARIABLES.items():
+        for c in spec.coordinates.split():
+            assert set(VARIABLES[c].dims) <= set(spec.dims), (name, c)
+        over_x = "x" in spec.dims and name != "x" and name not in AUXILIARY_COORDINATES
+        assert bool(spec.coordinates) == (over_x or name == "bed_elevation"), name
+    for name in [n for n in VARIABLES if n.endswith("_elevation")]:
+        assert VARIABLES[name].coordinates == name.replace("_elevation", "_horizontal_position")
+        assert dict(VARIABLES[name].attrs)["positive"] == "up"
