@@ -274,8 +274,24 @@ def experiment(
     resolution_check: Annotated[bool, typer.Option(
         "--resolution-check/--no-resolution-check",
         help="Also run every case at twice its resolution and report the change.")] = True,
+    runs: Annotated[Optional[list[str]], typer.Option(  # noqa: UP007
+        "--runs", help="Runs of a case with a run selection (webb-2024: test codes of its "
+                       "conditions table, or 'all'); repeat or separate by commas.",
+        show_default=False)] = None,
+    gravity: Annotated[Optional[list[float]], typer.Option(  # noqa: UP007
+        "--gravity", help="Keep the runs at these gravity levels, in g (webb-2024).",
+        show_default=False)] = None,
+    bead_size: Annotated[Optional[list[int]], typer.Option(  # noqa: UP007
+        "--bead-size", help="Keep the runs with these bead diameters, in mm; 0: fluid alone "
+                            "(webb-2024).", show_default=False)] = None,
+    fluid: Annotated[Optional[list[str]], typer.Option(  # noqa: UP007
+        "--fluid", help="Keep the runs with these fluids: w (water), g (glycerol-water), "
+                        "k (kaolin) (webb-2024).", show_default=False)] = None,
 ) -> None:
     """Run validation experiments into a campaign directory (NetCDF, plots, metrics, report)."""
+    options = {key: tuple(value) for key, value in (
+        ("run_codes", [c.strip() for v in runs or () for c in v.split(",") if c.strip()]),
+        ("gravity_levels", gravity), ("bead_sizes", bead_size), ("fluids", fluid)) if value}
     from graflow import campaign
 
     try:
@@ -294,13 +310,13 @@ def experiment(
         directory = out if out is not None else campaign.default_out_dir(names)
         with Display(quiet) as display:
             if not quiet:
-                display.compiling(scene for b in campaign.build_cases(names, cells)
+                display.compiling(scene for b in campaign.build_cases(names, cells, options)
                                   for scene in b.scenes.values())
             # builds every case and scene before it writes anything
             campaign.run_campaign(names, directory, cells=cells, data_dir=data_dir,
                                   progress=display.simulation,
                                   phase_progress=display.count,
-                                  resolution_check=resolution_check)
+                                  resolution_check=resolution_check, options=options)
     except campaign.CampaignInputError as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     failed = campaign.failed_runs(directory)
