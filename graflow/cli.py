@@ -287,8 +287,20 @@ def experiment(
     fluid: Annotated[Optional[list[str]], typer.Option(  # noqa: UP007
         "--fluid", help="Keep the runs with these fluids: w (water), g (glycerol-water), "
                         "k (kaolin) (webb-2024).", show_default=False)] = None,
+    workers: Annotated[int, typer.Option(
+        "--workers", "-w", help="Run on a local dask cluster of this many worker processes "
+                                "(0: one after the other in this process).", min=0)] = 0,
+    scheduler: Annotated[Optional[str], typer.Option(  # noqa: UP007
+        "--scheduler", help="Run on the dask scheduler at this address.",
+        show_default="$GRAFLOW_SCHEDULER with --workers > 0")] = None,
+    retry_failed: Annotated[bool, typer.Option(
+        "--retry-failed", help="Rerun the runs the directory's store recorded as failed or "
+                               "blown up (the others are read back from it).")] = False,
 ) -> None:
-    """Run validation experiments into a campaign directory (NetCDF, plots, metrics, report)."""
+    """Run validation experiments into a campaign directory (NetCDF, plots, metrics, report).
+
+    Every run's result is kept in DIR/store: rerunning into the same directory (after an
+    interruption) runs only what is missing."""
     options = {key: tuple(value) for key, value in (
         ("run_codes", [c.strip() for v in runs or () for c in v.split(",") if c.strip()]),
         ("gravity_levels", gravity), ("bead_sizes", bead_size), ("fluids", fluid)) if value}
@@ -316,7 +328,9 @@ def experiment(
             campaign.run_campaign(names, directory, cells=cells, data_dir=data_dir,
                                   progress=display.simulation,
                                   phase_progress=display.count,
-                                  resolution_check=resolution_check, options=options)
+                                  resolution_check=resolution_check, options=options,
+                                  workers=workers, scheduler=scheduler,
+                                  retry_failed=retry_failed, note=display.note)
     except campaign.CampaignInputError as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     failed = campaign.failed_runs(directory)

@@ -10,6 +10,8 @@ written), then runs each scene and writes, atomically::
     out_dir/plots/<case>/<run>/  profiles at the case's times, regime map, gauge heights
     out_dir/metrics.json, .csv   one row per (case, run, metric) (graflow.campaign.metrics)
     out_dir/report.md            the human-readable summary
+    out_dir/store/               every run's raw result, keyed by its scene (graflow.sweep.store):
+                                 a rerun into the same directory runs only what is missing
 
 The solver is deterministic, so two campaigns with the same input hold the same data (only
 attributes such as history and wall time differ).
@@ -46,6 +48,9 @@ from graflow.campaign.metrics import (
 from graflow.campaign.plots import plot_run
 from graflow.campaign.provenance import environment, utc_now
 from graflow.campaign.report import report
+
+#: The campaign directory's store of run results (graflow.sweep.store)
+STORE = "store"
 
 __all__ = [
     "COLUMNS",
@@ -110,27 +115,14 @@ def _config(built: list[BuiltCase], names: Sequence[str], cells: int | None,
     }
 
 
-_RUNS: dict[str, tuple] = {}  # canonical scene JSON → (result, error), within one campaign
-
-
-def _run_one(scene, label: str, progress: CampaignProgress | None):
-    """Run ``scene`` once per campaign: a scene identical to one already run (a reference
-    run two cases share, a sensitivity variant equal to the base) reuses its result."""
-    from graflow import solver
-
-    key = scene.to_json()
-    if key in _RUNS:
-        return _RUNS[key]
-
-    def callback(t: float, end: float, steps: int) -> None:
-        progress(label, t, end, steps)
-
-    try:
-        out = solver.run(scene, progress=None if progress is None else callback), None
-    except (solver.UnsupportedSceneError, RuntimeError) as exc:
-        out = None, f"{type(exc).__name__}: {exc}"
-    _RUNS[key] = out
-    return out
+def _run_one(engine, scene, label: str):
+    """``(result, error)`` of ``scene`` through the campaign's engine: each scene runs once
+    per campaign (a reference run two cases share, a sensitivity variant equal to the base
+    reuse its result) and once ever per store (a rerun reads it back)."""
+    record = engine.run({label: scene}, phase="runs")[label]
+    if record.result is None:
+        return None, record.diagnostic
+    return record.result, None
 
 
 def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = None,
@@ -138,7 +130,9 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
                  progress: CampaignProgress | None = None,
                  resolution_check: bool = True,
                  phase_progress: PhaseProgress | None = None,
-                 options: dict | None = None) -> Path:
+                 options: dict | None = None, workers: int | None = 0,
+                 scheduler: str | None = None, retry_failed: bool = False,
+                 note: Callable[[str], None] | None = None) -> Path:
     """Run the experiments ``names`` (case names or aliases) into ``out_dir``; returns it.
 
     ``cells`` overrides each case's default resolution; measured curves are looked up in
@@ -148,25 +142,69 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
     does not build) before anything is written. A run that blows up is written up to its last
     good state and reported (status ``failed``); see :func:`failed_runs`. ``progress``
     follows each run, ``phase_progress`` the plots written after each case's runs.
-    """
-    from graflow.io import gauge_dataset, to_dataset, write_netcdf
 
+    Every run (runs, resolution checks, sensitivity variants) goes through
+    :class:`graflow.sweep.engine.Engine` and is kept in ``out_dir/store``: rerunning an
+    interrupted campaign into the same directory runs only what is missing (``note`` says
+    so; ``retry_failed`` reruns the runs recorded as failed). ``workers=0`` (default) runs
+    them in this process, one after the other; ``workers`` N > 0 on a local dask cluster of
+    N processes, None one per core; ``scheduler`` on a running dask scheduler.
+    """
     out = Path(out_dir)
     data = Path(data_dir)
     built = build_cases(names, cells, options)  # may raise: nothing written yet
 
-    _RUNS.clear()  # results are shared within this campaign only
     start = utc_now()
     env = environment()
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", _config(built, names, cells, data, options))
+    with _engine(out, workers, scheduler, retry_failed, progress, phase_progress,
+                 note) as engine:
+        _prefetch(engine, built, resolution_check)
+        return _campaign(engine, built, names, out, cells, data, env, start,
+                         resolution_check, phase_progress)
+
+
+def _engine(out: Path, workers, scheduler, retry_failed, progress, phase_progress, note):
+    from graflow.sweep.engine import Engine
+    from graflow.sweep.store import Store
+
+    engine = Engine(Store(out / STORE), workers=workers, scheduler=scheduler,
+                    retry_failed=retry_failed, progress=progress, note=note)
+    if not engine.in_process and phase_progress is not None:
+        engine.count = lambda phase, done, total: phase_progress(phase, done, total)
+    return engine
+
+
+def _prefetch(engine, built: list[BuiltCase], resolution_check: bool) -> None:
+    """Hand the engine every run of the campaign in two batches (on dask, each batch runs
+    in parallel): the cases' runs, then the resolution checks and sensitivity variants of
+    the runs that gave a result."""
+    engine.run({f"{b.name}/{run}": scene for b in built for run, scene in b.scenes.items()},
+               phase="runs")
+    if not resolution_check:
+        return
+    checks = {}
+    for b in built:
+        done = {run for run, scene in b.scenes.items()
+                if _run_one(engine, scene, f"{b.name}/{run}")[0] is not None}
+        checks |= {f"{b.name}/{run}@2x": scene for run, scene in _fine_scenes(b, done)}
+        checks |= {f"{b.name}/{run}[{label}]": scene
+                   for label, run, scene in _variant_scenes(b, done)[0]}
+    engine.run(checks, phase="checks")
+
+
+def _campaign(engine, built, names, out, cells, data, env, start, resolution_check,
+              phase_progress) -> Path:
+    from graflow.io import gauge_dataset, to_dataset, write_netcdf
+
 
     rows: list[dict] = []
     entries: list[dict] = []
     for b in built:
         results, gauges, runs, plots = {}, {}, {}, {}
         for run, scene in b.scenes.items():
-            result, error = _run_one(scene, f"{b.name}/{run}", progress)
+            result, error = _run_one(engine, scene, f"{b.name}/{run}")
             if result is None:
                 runs[run] = {"steps": 0, "wall_time_s": 0.0, "status": "error",
                              "paths": [], "failure": error, "file": None,
@@ -198,8 +236,8 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
         case_rows = signature_rows(b.name, b.case, results)
         case_rows += _case_rows(b, results, None)
         if resolution_check:
-            case_rows += _resolution(b, results, progress)
-            case_rows += _sensitivity(b, results, progress)
+            case_rows += _resolution(engine, b, results)
+            case_rows += _sensitivity(engine, b, results)
         comp, data_info = comparison_rows(b.name, b.case, results, gauges, data)
         case_rows += comp
         if phase_progress is not None and results:
@@ -230,53 +268,69 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
                         "cells_override": cells is not None, "runs": runs, "plots": plots,
                         "data": data_info})
 
+    summary = engine.summary
     provenance = env | {
         "start": start, "end": utc_now(),
         "runs": {e["name"]: e["runs"] for e in entries},
+        "store": {"path": STORE, "engine": engine.describe(), "reused": summary.reused,
+                  "ran": summary.ran, "retried": summary.retried, "lost": summary.lost},
     }
     write_json(out / "provenance.json", provenance)
     write_json(out / "metrics.json", {"columns": list(COLUMNS), "rows": rows})
     write_text(out / "metrics.csv", to_csv(rows))
     write_text(out / "report.md", report(entries, rows, out, data, provenance))
-    _RUNS.clear()
     return out
 
 
-def _resolution(b, results: dict, progress) -> list[dict]:
+def _fine_scenes(b, runs) -> list[tuple[str, object]]:
+    """``(run, scene)`` of the case at twice its cells, for the runs in ``runs``."""
+    fine_case = b.case.model_copy(update={"cells": 2 * b.case.cells})
+    return [(run, scene) for run, scene in fine_case.runs().items() if run in runs]
+
+
+def _variant_scenes(b, runs) -> tuple[list[tuple[str, str, object]], dict[str, list[str]]]:
+    """``([(label, run, scene)], unchanged)``: the case with each of its sensitivities()
+    overrides, for the runs in ``runs``; ``unchanged[label]``: the runs the choice leaves
+    unchanged (not run)."""
+    variants, unchanged = [], {}
+    base = b.case.runs()
+    for label, update in getattr(b.case, "sensitivities", dict)().items():
+        case = b.case.model_copy(update=update)
+        unchanged[label] = []
+        for run, scene in case.runs().items():
+            if run not in runs:
+                continue
+            if scene == base.get(run):  # the choice cannot act on this run: not run
+                unchanged[label].append(run)
+                continue
+            variants.append((label, run, scene))
+    return variants, unchanged
+
+
+def _resolution(engine, b, results: dict) -> list[dict]:
     """Rerun the case at twice its cells (runs that completed only)."""
     from graflow.campaign.resolution import resolution_rows
     from graflow.io import to_dataset
 
-    fine_case = b.case.model_copy(update={"cells": 2 * b.case.cells})
     fine = {}
-    for run, scene in fine_case.runs().items():
-        if run not in results:
-            continue
-        result, _error = _run_one(scene, f"{b.name}/{run}@2x", progress)
+    for run, scene in _fine_scenes(b, results):
+        result, _error = _run_one(engine, scene, f"{b.name}/{run}@2x")
         if result is not None and result.status == "completed":
             fine[run] = to_dataset(result)
     return resolution_rows(b.name, b.case, results, fine)
 
 
-def _sensitivity(b, results: dict, progress) -> list[dict]:
+def _sensitivity(engine, b, results: dict) -> list[dict]:
     """Rerun the case with each of its sensitivities() overrides."""
     from graflow.campaign.resolution import sensitivity_rows
     from graflow.io import to_dataset
 
-    variants, unchanged = {}, {}
-    base = b.case.runs()
-    for label, update in getattr(b.case, "sensitivities", dict)().items():
-        case = b.case.model_copy(update=update)
-        variants[label], unchanged[label] = {}, []
-        for run, scene in case.runs().items():
-            if run not in results:
-                continue
-            if scene == base.get(run):  # the choice cannot act on this run: not run
-                unchanged[label].append(run)
-                continue
-            result, _error = _run_one(scene, f"{b.name}/{run}[{label}]", progress)
-            if result is not None and result.status == "completed":
-                variants[label][run] = to_dataset(result)
+    scenes, unchanged = _variant_scenes(b, results)
+    variants = {label: {} for label in unchanged}
+    for label, run, scene in scenes:
+        result, _error = _run_one(engine, scene, f"{b.name}/{run}[{label}]")
+        if result is not None and result.status == "completed":
+            variants[label][run] = to_dataset(result)
     return sensitivity_rows(b.name, results, variants, unchanged) + _case_rows(
         b, results, variants)
 

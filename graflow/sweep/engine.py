@@ -112,6 +112,7 @@ class Engine:
         self.dashboard: str | None = None
         self._client = None
         self._cluster = None
+        self._done: dict[str, MemberRecord] = {}
 
     @property
     def in_process(self) -> bool:
@@ -178,6 +179,9 @@ class Engine:
             key = keys[label]
             if key in todo or key in records:
                 continue
+            if key in self._done:  # run (or read) earlier by this engine
+                records[key] = self._done[key]
+                continue
             record = self.store.load(key) if self.store is not None else None
             if record is not None and record.status != "completed" and self.retry_failed:
                 retried += 1
@@ -188,7 +192,7 @@ class Engine:
                 records[key] = record
                 reused += 1
                 reused_failed += record.status != "completed"
-        total = len(todo) + len(records)
+        total = len(todo) + reused
         if reused:
             where = f" from {self.store.root}" if self.store is not None else ""
             failed = (f"; {reused_failed} of them failed or blew up (--retry-failed reruns "
@@ -203,6 +207,7 @@ class Engine:
         if todo:
             runner = self._run_here if self.in_process else self._run_dask
             records |= runner(todo, phase)
+        self._done |= {k: r for k, r in records.items() if not r.lost}
         return {label: records[keys[label]] for label in scenes if keys[label] in records}
 
     def _finish(self, key: str, label: str, data: bytes) -> MemberRecord:
@@ -212,15 +217,17 @@ class Engine:
         self.summary.ran_labels.append(label)
         return record_from_bytes(data)
 
+    def _callback(self, label: str):
+        def callback(t: float, end: float, steps: int) -> None:
+            self.progress(label, t, end, steps)
+        return callback
+
     def _run_here(self, todo: dict[str, tuple[str, Any]], phase: str) -> dict[str, MemberRecord]:
         out = {}
         for done, (key, (label, scene)) in enumerate(todo.items()):
             if self.count is not None:
                 self.count(phase, done, len(todo))
-            callback = None
-            if self.progress is not None:
-                def callback(t, end, steps, _label=label):
-                    self.progress(_label, t, end, steps)
+            callback = None if self.progress is None else self._callback(label)
             out[key] = self._finish(key, label, _compute(scene, key, callback))
         if self.count is not None:
             self.count(phase, len(todo), len(todo))
@@ -253,7 +260,7 @@ class Engine:
                     self.summary.lost += 1
                     out[key] = MemberRecord(key, "failed",
                                             f"worker lost: {type(exc).__name__}: {exc}",
-                                            0.0, None)
+                                            0.0, None, lost=True)
                 else:
                     out[key] = self._finish(key, label, data)
                 future.release()

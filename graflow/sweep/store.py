@@ -50,6 +50,7 @@ class MemberRecord:
     wall_time: float
     result: Any = None  # RunResult, or None for a member that raised
     reused: bool = False  # read from the store instead of run
+    lost: bool = False  # its worker died: not stored, a rerun redoes it
 
 
 def record_bytes(key: str, status: str, diagnostic: str, wall_time: float, result) -> bytes:
