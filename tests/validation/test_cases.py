@@ -41,13 +41,16 @@ EXPECTED = {
     # half of the collapse and at the deposit (Fig. 4c), 13 of 26 output times (MOST: more
     # than half)
     "thin_water_outflow_leads_the_front": False,
-    # Webb et al. (2024), real measurements: the model's water spreads too fast (pure water:
-    # 2.4 cm RMS front error) and runs ahead of the grains as free water, while in the
-    # experiments it stays with them (fluid-front RMS 6–7 cm); the grain fronts are within
-    # 3 cm RMS (final grain front within 1 cm): reported, not hidden
-    "water_fronts_match": False, "beads_4mm_fronts_match": False,
-    "beads_8mm_fronts_match": False,
-    "beads_4mm_fluid_front_leads": True, "beads_8mm_fluid_front_leads": True,
+    # Webb et al. (2024), real measurements, scored over the whole record against both
+    # cameras (docs/cases.md): the pure water is within a quarter of its travel (RMS 2.4 cm
+    # of 15.7 cm at 200 cells); with beads the model's fronts run too far (fluid RMS 0.46
+    # and 0.91 of the travel for 8 and 4 mm, grains 0.25 and 0.49): reported, not hidden;
+    # the fluid front leads the grains at 99 % of the frames, as measured
+    "20210816_00g_010w_050_050_001_fronts_match": True,
+    "20210816_04g_010w_050_050_001_fronts_match": False,
+    "20210816_08g_010w_050_050_001_fronts_match": False,
+    "20210816_04g_010w_050_050_001_fluid_front_leads": True,
+    "20210816_08g_010w_050_050_001_fluid_front_leads": True,
     # the drum at the coarse test resolution (120 cells): both drums are steady by 400 s
     # (since issue 4's joint drag–friction step and wall-relative shear rate; the fast one
     # kept surging before), the slow one with an over-saturated front and an under-saturated
