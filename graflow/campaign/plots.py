@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import xarray as xr
 from graflow.variables import LAYERS
 
 GAUGE_PLOT_NAME = "gauge_heights.png"
+TITLE_WIDTH = 70  # characters per line of a plot title (an 8-inch figure holds about 80)
 
 
 def available_times(times: tuple[float, ...] | list[float], ds: xr.Dataset) -> list[float]:
@@ -54,39 +56,49 @@ def gauge_series(name: str, x: float, ds: xr.Dataset, gauges: xr.Dataset | None
     return np.asarray(ds["time"].values, dtype=float), values, "output fields"
 
 
-def plot_gauges(ds: xr.Dataset, gauges: xr.Dataset | None, positions: dict[str, float],
-                path: Path, title: str, measured: Sequence = ()) -> Path | None:
-    """Time against total flow thickness at each gauge; ``measured`` gauge curves
-    (:class:`graflow.comparison.Curve`: time ``x``, flow height ``y`` in SI) as markers."""
-    import matplotlib.pyplot as plt
+def gauge_figure(ds: xr.Dataset, gauges: xr.Dataset | None, positions: dict[str, float],
+                 title: str, measured: Sequence = ()):
+    """Figure of time against total flow thickness at each gauge, with a legend;
+    ``measured`` gauge curves (:class:`graflow.comparison.Curve`: time ``x``, flow height
+    ``y`` in SI) as markers.  The title is wrapped to the figure's width.  None when no
+    gauge has a series."""
+    from matplotlib.figure import Figure
 
-    from graflow.io.netcdf import atomic_path
+    from graflow.plotting import geometry
 
     series = [(n, gauge_series(n, float(x), ds, gauges)) for n, x in positions.items()]
     series = [(n, s) for n, s in series if s is not None]
     if not series:
         return None
-    fig, ax = plt.subplots(figsize=(8, 4), dpi=100)
-    try:
-        for name, (t, h, source) in series:
-            ax.plot(t, h, lw=1.3, label=f"{name} (x = {positions[name]:.4g} m)")
-        for curve in measured:
-            station = getattr(curve, "station", None)
-            ax.plot(np.asarray(curve.x, float), np.asarray(curve.y, float), ls="none",
-                    marker="o", ms=3, mfc="none",
-                    label=f"measured: {curve.name}" + (f" ({station})" if station else ""))
-        ax.set_xlabel("time t [s]")
-        ax.set_ylabel("total flow thickness [m]")
-        ax.ticklabel_format(axis="y", useOffset=False)
-        ax.set_title(f"{title} — flow height at the gauges")
-        ax.legend(fontsize="small")
-        fig.tight_layout()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png")
-    finally:
-        plt.close(fig)
-    return path
+    where = "r" if geometry(ds) == "axisymmetric" else "x"
+    fig = Figure(figsize=(8, 4.5), dpi=100, layout="constrained")
+    ax = fig.add_subplot()
+    for name, (t, h, source) in series:
+        ax.plot(t, h, lw=1.3, label=f"{name} ({where} = {positions[name]:.4g} m)")
+    for curve in measured:
+        station = getattr(curve, "station", None)
+        ax.plot(np.asarray(curve.x, float), np.asarray(curve.y, float), ls="none",
+                marker="o", ms=3, mfc="none",
+                label=f"measured: {curve.name}" + (f" ({station})" if station else ""))
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("total flow thickness [m]")
+    ax.ticklabel_format(axis="y", useOffset=False)
+    ax.set_title(textwrap.fill(f"{title} — flow height at the gauges", TITLE_WIDTH),
+                 fontsize="medium")
+    ax.legend(fontsize="small")
+    return fig
+
+
+def plot_gauges(ds: xr.Dataset, gauges: xr.Dataset | None, positions: dict[str, float],
+                path: Path, title: str, measured: Sequence = ()) -> Path | None:
+    """PNG of :func:`gauge_figure` at ``path`` (None when no gauge has a series)."""
+    from graflow.plotting import save_figure
+
+    fig = gauge_figure(ds, gauges, positions, title, measured)
+    if fig is None:
+        return None
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return save_figure(fig, path)
 
 
 def plot_run(ds: xr.Dataset, gauges: xr.Dataset | None, case, out_dir: Path,
