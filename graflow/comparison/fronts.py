@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from graflow.comparison.metrics import _seconds, missing
+from graflow.comparison.metrics import TIME_TOLERANCE, _seconds, missing
 
 #: fluid-front leads smaller than this [m] count as no lead (sign 0): a tenth of a
 #: millimetre, a fifth of the 0.5 mm grain-front threshold (d/4) of the finest (2 mm) beads
@@ -165,7 +165,7 @@ def model_at(t_model: np.ndarray, r_model: np.ndarray, t: np.ndarray,
     tm = np.asarray(t, float) - delay
     t_model = np.asarray(t_model, float)
     r_model = np.asarray(r_model, float)
-    covered = tm <= t_model[-1] * (1 + 1e-12)
+    covered = tm <= t_model[-1] + TIME_TOLERANCE
     tm = np.clip(tm, t_model[0], t_model[-1])
     j = np.clip(np.searchsorted(t_model, tm, side="right") - 1, 0, max(len(t_model) - 2, 0))
     if len(t_model) == 1:
@@ -173,7 +173,10 @@ def model_at(t_model: np.ndarray, r_model: np.ndarray, t: np.ndarray,
     else:
         t0, t1 = t_model[j], t_model[j + 1]
         w = np.where(t1 > t0, (tm - t0) / np.where(t1 > t0, t1 - t0, 1.0), 0.0)
-        w = np.clip(w, 0.0, 1.0)
+        # a measured time within TIME_TOLERANCE of an output is at that output (times read
+        # back from a file are rounded to the microsecond)
+        w = np.where(np.abs(tm - t0) <= TIME_TOLERANCE, 0.0,
+                     np.where(np.abs(t1 - tm) <= TIME_TOLERANCE, 1.0, np.clip(w, 0.0, 1.0)))
         a, b = r_model[j], r_model[j + 1]
         r = np.where(w == 0.0, a, np.where(w == 1.0, b, a + w * (b - a)))
     return np.where(covered, r, np.nan), covered
