@@ -1,5 +1,5 @@
 """Axisymmetric geometry (domain.geometry = 'axisymmetric', x = r): a level lake stays at
-rest, volume ∫ h 2πr dr is conserved exactly, and the axisymmetric dam break (the Webb et al.
+rest, volume ∫ h 2πr dr is conserved exactly (also at 28 g), and the axisymmetric dam break (the Webb et al.
 2024 pure-water cylinder: r0 = 0.054 m, h0 = 0.05 m) converges under refinement towards a
 converged reference (N = 3200; no closed form exists)."""
 
@@ -77,3 +77,49 @@ def test_axisymmetric_dam_break_converges(report):
     r = run(_cylinder(400))
     h = r.fields["fluid_layer_thickness"][-1]
     assert r.x[h > 1e-4].max() < R0 + 2 * np.sqrt(9.81 * H0) * T
+
+
+# --- the same cylinder at 28 g (the Webb et al. centrifuge's highest level) -----------------
+
+G28 = 275.448  # m s-2: N = 28.08, data/webb-2024/Experimental_Conditions.txt
+T28 = T * np.sqrt(9.81 / G28)  # the 1 g end time on the fall time scale √(h0/g)
+
+
+def _cylinder_28g(cells):
+    data = _cylinder(cells).model_dump(mode="json")
+    data["numerics"] |= {"gravity": G28, "end_time": T28, "output_interval": T28 / 3}
+    return parse_scene(data)
+
+
+def test_28g_dam_break_keeps_its_volume_and_is_the_1g_one_on_its_time_scale():
+    """Volume ∫ h 2πr dr to 1e-12 at 28 g; without bed friction the shallow-water equations
+    hold h(r, t) at gravity g as h(r, t √(g/g1)) at g1, so the 28 g cylinder at T √(9.81/g)
+    is the 1 g one at T."""
+    r28 = run(_cylinder_28g(300))
+    h = r28.fields["fluid_layer_thickness"]
+    dr = r28.x[1] - r28.x[0]
+    vol = (h * 2 * np.pi * r28.x).sum(axis=1) * dr
+    assert np.abs(vol / vol[0] - 1).max() < 1e-12
+    h1 = run(_cylinder(300)).fields["fluid_layer_thickness"][-1]
+    # same steps, each Δt and speed scaled by √(g/g1) in floating point: round-off only
+    # (measured 5.9e-17 m after 476 steps at 300 cells; 1e-12 m leaves room for other
+    # platforms)
+    assert np.abs(h[-1] - h1).max() < 1e-12
+
+
+def test_28g_dam_break_converges_to_a_fine_reference(report):
+    """L1 error of h at T28 against N = 1600, falling with the resolution at first order or
+    better (a dry front, as the plane Ritter problem)."""
+    ref = run(_cylinder_28g(1600)).fields["fluid_layer_thickness"][-1]
+    cells = (100, 200, 400)
+    errors = []
+    for n in cells:
+        r = run(_cylinder_28g(n))
+        coarse = ref.reshape(n, -1).mean(axis=1)
+        errors.append(float(np.sum(np.abs(r.fields["fluid_layer_thickness"][-1] - coarse)
+                                   * 2 * np.pi * r.x) * LENGTH / n))
+    order = -np.polyfit(np.log(cells), np.log(errors), 1)[0]
+    report("axisymmetric_dam_break_28g_L1_errors_m3", [float(f"{e:.3g}") for e in errors])
+    report("axisymmetric_dam_break_28g_observed_order", round(float(order), 3))
+    assert all(b < a for a, b in zip(errors, errors[1:]))
+    assert order > 0.8  # first order at a dry front (the 1 g test's bound)
