@@ -1,7 +1,7 @@
 """Axisymmetric geometry (domain.geometry = 'axisymmetric', x = r): a level lake stays at
-rest, volume ∫ h 2πr dr is conserved exactly (also at 28 g), and the axisymmetric dam break (the Webb et al.
-2024 pure-water cylinder: r0 = 0.054 m, h0 = 0.05 m) converges under refinement towards a
-converged reference (N = 3200; no closed form exists)."""
+rest, volume ∫ h 2πr dr is conserved exactly (also at 28 g), and the axisymmetric dam break
+(the Webb et al. 2024 pure-water cylinder: r0 = 0.054 m, h0 = 0.05 m) converges under
+refinement towards a converged reference (N = 3200, at 28 g N = 1600; no closed form)."""
 
 import numpy as np
 import pytest
