@@ -219,3 +219,30 @@ def test_schema_sweep_prints_the_spec_schema():
     assert res.exit_code == 0
     schema = json.loads(res.stdout)
     assert {"axes", "base", "case", "design", "seed"} <= set(schema["properties"])
+
+
+def test_members_on_different_grids_and_a_metric(tmp_path):
+    write(tmp_path / "base.json", base_scene())
+    (tmp_path / "front.csv").write_text("t,x\n0.0,0.9\n0.02,0.95\n0.04,0.96\n")
+    write(tmp_path / "front.meta.json", {
+        "source": "made up", "figure": "none", "quantity": "front_position",
+        "x_units": "s", "y_units": "m", "frame": "bed",
+        "digitisation_uncertainty": {"x": 0.001, "y": 0.01}})
+    spec = write(tmp_path / "cells.json", {
+        "base": "base.json", "design": "zip",
+        "axes": {"domain.cells": [20, 30], "numerics.courant": [0.3, 0.4]},
+        "metric": {"kind": "front_error", "curve": "front.csv"}})
+    ds = graflow.sweep(spec, tmp_path / "cells.nc", workers=0)
+    assert ds.sizes["cell"] == 30 and ds["x"].dims == ("member", "cell")
+    assert np.isnan(ds["x"].values[0, 20:]).all() and np.isfinite(ds["x"].values[1]).all()
+    for member in (0, 1):
+        scene = Scene.from_json(str(ds["member_scene"].values[member]))
+        direct = graflow.simulate(scene)
+        n = scene.domain.cells
+        h = ds["fluid_layer_thickness"].isel(member=member, cell=slice(0, n)).values
+        assert np.array_equal(h, direct["fluid_layer_thickness"].values)
+        from graflow.comparison import front_error, load_curve
+
+        expected = front_error(direct, load_curve(tmp_path / "front.csv"))["rms"]
+        assert ds["metric_front_error"].values[member] == expected
+    assert ds["metric_front_error"].attrs["units"] == "m"
