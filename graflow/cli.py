@@ -60,13 +60,22 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
+#: the commands that draw: matplotlib's non-interactive Agg backend before they start
+PLOTTING_COMMANDS = ("plot", "experiment", "tradeoff", "sweep")
+
+
 @app.callback()
 def main(
+    ctx: typer.Context,
     version: Annotated[bool, typer.Option(
         "--version", callback=_version, is_eager=True, help="Show the version and exit.")
     ] = False,
 ) -> None:
     """Depth-averaged grain-fluid flow simulations with CF-NetCDF output."""
+    if ctx.invoked_subcommand in PLOTTING_COMMANDS:  # files only, never a window
+        import matplotlib
+
+        matplotlib.use("Agg")
 
 
 def _check_output(out: Path, scene: Path) -> None:
@@ -458,7 +467,8 @@ def tradeoff(
         "--target-error", help="Recommend the cheapest setting whose error (m) is at most "
                                "this.")] = None,
     repeat: Annotated[int, typer.Option(
-        "--repeat", help="Time each run as the best of this many.")] = 1,
+        "--repeat", help="Time each setting this many times: its wall time is the fastest, "
+                         "the gap to the second fastest is its timing noise.")] = 3,
     quiet: Annotated[bool, typer.Option(
         "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
 ) -> None:
@@ -517,6 +527,19 @@ def tradeoff(
         else:
             typer.echo("recommended: " + ", ".join(f"{k}={rec[k]}" for k in study.grid.KNOBS)
                        + f" ({metric} {rec['error_m']:.3g} m, {rec['wall_time_s']:.3g} s)")
+            if rec.get("timing_ties"):
+                typer.echo(f"not ranked by speed: {len(rec['timing_ties']) + 1} settings meet "
+                           f"{target_error:g} m with wall times inside the timing noise; the "
+                           "most accurate of them is recommended (see report.md)")
+    timing = summary.get("timing") or {}
+    if timing.get("median_relative_spread") is not None:
+        typer.echo(f"timing: fastest of {timing['repeat']} per setting; noise (second "
+                   f"fastest - fastest) median {timing['median_relative_noise']:.1%}, spread "
+                   f"(slowest - fastest) median {timing['median_relative_spread']:.1%}, "
+                   f"largest {timing['max_relative_spread']:.1%}")
+    else:
+        typer.echo("timing: each setting timed once, the timing noise is unknown "
+                   "(--repeat K measures it)")
     typer.echo(f"wrote {directory} (report: {directory / 'report.md'})")
 
 

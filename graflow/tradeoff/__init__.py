@@ -6,13 +6,22 @@ wall time and its errors against a converged reference (a much finer run, writte
 ``reference.nc`` and reused by later studies in the same directory when its configuration is
 the same), and writes, atomically::
 
-    out_dir/tradeoff.nc         one dimension per knob: wall time, steps, status, every error
+    out_dir/tradeoff.nc         one dimension per knob: wall time (min of k repeats) and its
+                                spread, steps, status, every error
     out_dir/tradeoff.json       the same, one record per run, plus the summary
     out_dir/work_precision.png  error against wall time, the Pareto front marked
     out_dir/report.md           reference, recommendation, Pareto front
     out_dir/reference.nc        the reference run (graflow's NetCDF)
 
 Everything is validated before the first file is written (:class:`TradeoffInputError`).
+
+Each setting is timed ``repeat`` times (default :data:`DEFAULT_REPEAT`): its wall time is the
+fastest, its spread the slowest minus the fastest, its noise the second fastest minus the
+fastest (how well the fastest is known; one slow outlier of a shared machine does not make
+it).  Two settings are ranked by speed only when their wall times differ by more than the
+noise (:func:`graflow.tradeoff.pareto.timing_noise`: the larger noise of the two, at least
+:data:`~graflow.tradeoff.pareto.NOISE_FLOOR` of the faster time); settings that meet the target error within the noise of the cheapest are
+reported as tied, not ranked, and the most accurate of them is recommended.
 """
 
 from __future__ import annotations
@@ -26,11 +35,12 @@ import numpy as np
 
 from graflow.tradeoff.errors import METRICS, errors
 from graflow.tradeoff.grid import KNOBS, TradeoffGrid, default_cells, variant
-from graflow.tradeoff.pareto import cheapest_meeting, pareto_mask
+from graflow.tradeoff.pareto import NOISE_FLOOR, pareto_mask, recommend, timing_noise
 
 __all__ = ["METRICS", "TradeoffGrid", "TradeoffInputError", "resolve_target", "run_tradeoff"]
 
 Progress = Callable[[str, int, int], None]  # (label, done, total)
+DEFAULT_REPEAT = 3  # timings of each setting; the fastest counts
 RunProgress = Callable[[float, float, int], None]  # solver.run's (t, end time, steps)
 
 
@@ -123,11 +133,36 @@ def _estimate_reference_error(grid, table, metric, ref_cells, ref_setting) -> fl
     return float(e2 * (n2 / ref_cells) ** order)
 
 
+def timing_summary(wall_time: np.ndarray, spread: np.ndarray, noise: np.ndarray,
+                   repeat: int) -> dict:
+    """How well the timings resolve: repeats, noise floor, the spread and the noise
+    relative to the wall time (median and largest over the settings; None when timed
+    once)."""
+    ok = np.isfinite(wall_time) & (wall_time > 0)
+    out: dict = {"repeat": int(repeat), "noise_floor": NOISE_FLOOR}
+    for name, values in (("spread", spread), ("noise", noise)):
+        rel = values[ok] / wall_time[ok] if ok.any() and repeat > 1 else np.zeros(0)
+        out[f"median_relative_{name}"] = float(np.median(rel)) if rel.size else None
+        out[f"max_relative_{name}"] = float(np.max(rel)) if rel.size else None
+    return out
+
+
+def front_ties(wall_time: np.ndarray, noise: np.ndarray, front: np.ndarray) -> list[bool]:
+    """For the Pareto-front points in order of wall time: whether each one's wall time is
+    within the timing noise of the point before it (the two are not ranked by speed)."""
+    w, s = np.ravel(wall_time), np.ravel(noise)
+    order = [int(i) for i in np.flatnonzero(np.ravel(front)) if np.isfinite(w[i])]
+    order.sort(key=lambda i: w[i])
+    return [k > 0 and w[i] - w[order[k - 1]] <= timing_noise(w[i], s[i], w[order[k - 1]],
+                                                              s[order[k - 1]])
+            for k, i in enumerate(order)]
+
+
 def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = None,
                  run: str | None = None, reference_cells: int | None = None,
                  reference_courant: float = 0.2, reference_integrator: str = "ssp_rk3",
                  metric: str = "profile_rms", target_error: float | None = None,
-                 repeat: int = 1, progress: Progress | None = None,
+                 repeat: int = DEFAULT_REPEAT, progress: Progress | None = None,
                  reference_progress: RunProgress | None = None) -> dict:
     """Run the study into ``out_dir`` and return its summary (also in tradeoff.json).
 
@@ -166,18 +201,22 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
                                    reference_progress)
     solve(scenes[0][2])  # numba compilation (or cache load) outside the timed runs
     shape = grid.shape()
-    table = {k: np.full(shape, np.nan) for k in ("wall_time", *METRICS)}
+    table = {k: np.full(shape, np.nan)
+             for k in ("wall_time", "wall_time_spread", "wall_time_noise", *METRICS)}
     table["steps"] = np.zeros(shape, np.int64)
     table["status"] = np.zeros(shape, np.int8)
     for count, (idx, setting, scene) in enumerate(scenes):
         if progress:
             progress(" ".join(f"{k}={v}" for k, v in setting.items()), count, len(scenes))
-        best, result = np.inf, None
+        timings, result = [], None
         for _ in range(repeat):
             t0 = time.perf_counter()
             result = solve(scene)
-            best = min(best, time.perf_counter() - t0)
-        table["wall_time"][idx], table["steps"][idx] = best, result.steps
+            timings.append(time.perf_counter() - t0)
+        table["wall_time"][idx], table["steps"][idx] = min(timings), result.steps
+        table["wall_time_spread"][idx] = max(timings) - min(timings)
+        fastest = sorted(timings)
+        table["wall_time_noise"][idx] = fastest[1] - fastest[0] if repeat > 1 else 0.0
         if result.status == "completed":
             table["status"][idx] = 1
             for k, v in errors(_datasets(result), reference).items():
@@ -186,14 +225,22 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
         progress("done", len(scenes), len(scenes))
     err = table[metric]
     front = pareto_mask(table["wall_time"], err).reshape(shape).astype(np.int8)
-    best_flat = cheapest_meeting(table["wall_time"], err, target_error) \
-        if target_error is not None else None
+    best_flat, ties = recommend(table["wall_time"], table["wall_time_noise"], err,
+                                target_error) if target_error is not None else (None, [])
+
+    def setting(flat: int) -> dict:
+        idx = np.unravel_index(flat, shape)
+        return {k: getattr(grid, k)[i] for k, i in zip(KNOBS, idx)} | {
+            "error_m": float(err[idx]), "wall_time_s": float(table["wall_time"][idx]),
+            "wall_time_spread_s": float(table["wall_time_spread"][idx]),
+            "wall_time_noise_s": float(table["wall_time_noise"][idx]),
+            "steps": int(table["steps"][idx])}
+
     recommendation = None
     if best_flat is not None:
-        idx = np.unravel_index(best_flat, shape)
-        recommendation = {k: getattr(grid, k)[i] for k, i in zip(KNOBS, idx)} | {
-            "error_m": float(err[idx]), "wall_time_s": float(table["wall_time"][idx]),
-            "steps": int(table["steps"][idx])}
+        recommendation = setting(best_flat) | {
+            "ranked_by_time": len(ties) == 1,
+            "timing_ties": [setting(i) for i in ties if i != best_flat]}
     summary = {
         "target": label, "metric": metric, "target_error_m": target_error,
         "recommendation": recommendation,
@@ -202,6 +249,8 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
                                     _estimate_reference_error(grid, table, metric, ref_cells,
                                                               ref_setting)},
         "grid": grid.model_dump(mode="json"), "repeat": repeat,
+        "timing": timing_summary(table["wall_time"], table["wall_time_spread"],
+                                 table["wall_time_noise"], repeat),
         "command": "graflow tradeoff " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 and
         sys.argv[1] == "tradeoff" else f"graflow tradeoff {target}",
         "environment": environment(),

@@ -31,6 +31,12 @@ def dataset(grid, table: dict[str, np.ndarray], front: np.ndarray, attrs: dict) 
     data = {
         "wall_time": xr.Variable(dims, table["wall_time"], {
             "long_name": "wall-clock time of the run (best of the repeats)", "units": "s"}),
+        "wall_time_spread": xr.Variable(dims, table["wall_time_spread"], {
+            "long_name": "spread of the repeated wall-clock times of the run (slowest minus "
+                         "fastest; 0 when timed once)", "units": "s"}),
+        "wall_time_noise": xr.Variable(dims, table["wall_time_noise"], {
+            "long_name": "timing noise of the run: second fastest minus fastest of the "
+                         "repeated wall-clock times (0 when timed once)", "units": "s"}),
         "steps": xr.Variable(dims, table["steps"], {
             "long_name": "number of time steps of the run", "units": "1"}),
         "run_status": xr.Variable(dims, table["status"], flag | {
@@ -49,25 +55,31 @@ def dataset(grid, table: dict[str, np.ndarray], front: np.ndarray, attrs: dict) 
     return xr.Dataset(data, coords=coords, attrs=base | attrs)
 
 
-def plot(ds: xr.Dataset, metric: str, path, target_error: float | None,
-         recommended: dict | None, extra: list[dict] | None = None) -> None:
-    """Error of ``metric`` against wall time, one marker per integrator, colour by cells,
-    the Pareto front as a line and the recommendation circled."""
+def work_precision_figure(ds: xr.Dataset, metric: str, target_error: float | None,
+                          recommended: dict | None, extra: list[dict] | None = None):
+    """Figure of the error of ``metric`` against wall time (log–log): one marker per
+    integrator, a colour per resolution, a bar from the fastest to the slowest of each
+    setting's repeated timings, the Pareto front as a step line, the target error and the
+    recommendation circled; the legend beside the axes; tick labels that do not overlap
+    (at 1, 2, 5 × 10^n over up to two decades, at whole decades beyond; none on the minor
+    ticks)."""
     import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib import ticker
+    from matplotlib.figure import Figure
 
     err = ds[f"error_{metric}"]
-    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    fig = Figure(figsize=(9, 5.2), layout="constrained")
+    ax = fig.add_subplot()
     markers = dict(zip(ds["time_integrator"].values, "os^D"))
-    cmap = plt.get_cmap("viridis", len(ds["cells"]))
+    cmap = matplotlib.colormaps["viridis"].resampled(max(len(ds["cells"]), 2))
+    spread = ds["wall_time_spread"] if "wall_time_spread" in ds else 0 * ds["wall_time"]
     for i, n in enumerate(ds["cells"].values):
         for integ, m in markers.items():
             sel = dict(cells=n, time_integrator=integ)
             w, e = ds["wall_time"].sel(sel).values.ravel(), err.sel(sel).values.ravel()
-            ax.scatter(w, e, marker=m, color=cmap(i), s=28, alpha=0.8,
-                       label=f"N = {n}, {integ}")
+            s = np.nan_to_num(spread.sel(sel).values.ravel())
+            ax.errorbar(w, e, xerr=[np.zeros_like(s), s], fmt=m, color=cmap(i), ms=5,
+                        alpha=0.8, elinewidth=0.8, label=f"N = {n}, {integ}")
     on = ds["on_pareto_front"].values.astype(bool)
     w, e = ds["wall_time"].values[on], err.values[on]
     order = np.argsort(w)
@@ -82,23 +94,85 @@ def plot(ds: xr.Dataset, metric: str, path, target_error: float | None,
                 label=curve["label"])
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("wall time of the run [s]")
+    for axis, limits in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        decades = np.log10(max(limits) / min(limits)) if min(limits) > 0 else 10.0
+        # labels at 1, 2, 5 × 10^n over a short range, at whole decades over a long one
+        subs = (1.0, 2.0, 5.0) if decades <= 2 else (1.0,)
+        axis.set_major_locator(ticker.LogLocator(subs=subs, numticks=10))
+        axis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:.3g}"))
+        axis.set_minor_formatter(ticker.NullFormatter())
+    ax.tick_params(axis="x", labelrotation=30)
+    ax.set_xlabel("wall time of the run [s] (fastest of the repeats; bar: to the slowest)")
     ax.set_ylabel(f"{METRICS[metric]} [m]")
     ax.set_title(ds.attrs.get("title", "work-precision"), fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=6, ncol=2, loc="best")
-    fig.tight_layout()
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return fig
+
+
+def plot(ds: xr.Dataset, metric: str, path, target_error: float | None,
+         recommended: dict | None, extra: list[dict] | None = None) -> None:
+    """Write :func:`work_precision_figure` to ``path`` (PNG, atomically)."""
+    fig = work_precision_figure(ds, metric, target_error, recommended, extra)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
 
 
 def _fmt(v) -> str:
-    return "—" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.3g}"
+    return "missing" if v is None or (isinstance(v, float) and not np.isfinite(v)) \
+        else f"{v:.3g}"
+
+
+def _setting(rec: dict) -> str:
+    return ", ".join(f"{k} = {rec[k]}" for k in KNOBS)
+
+
+def timing_lines(summary: dict) -> list[str]:
+    """How the runs were timed and how far the timings can be trusted."""
+    t = summary.get("timing") or {"repeat": summary.get("repeat", 1)}
+    floor = t.get("noise_floor")
+    floor_text = f", and at least {floor:.0%} of the faster time" if floor else ""
+    if t["repeat"] <= 1:
+        return [f"Each setting was timed once: the timing noise is unknown, and wall times "
+                f"closer than {floor:.0%} are not ranked" if floor else
+                "Each setting was timed once: the timing noise is unknown.",
+                "Time each setting several times (`--repeat K`) to measure it."]
+    return [f"Each setting was timed {t['repeat']} times: its wall time is the fastest, its "
+            f"spread the slowest minus the fastest (median {t['median_relative_spread']:.1%}, "
+            f"largest {t['max_relative_spread']:.1%} of the wall time), its noise the second "
+            f"fastest minus the fastest (median {t['median_relative_noise']:.1%}, largest "
+            f"{t['max_relative_noise']:.1%}). Two settings are ranked by speed only when "
+            f"their wall times differ by more than the larger of their noises{floor_text}."]
+
+
+def recommendation_lines(summary: dict) -> list[str]:
+    """The recommendation, or why there is none; settings tied within the timing noise
+    are named and not ranked."""
+    rec, target = summary["recommendation"], summary["target_error_m"]
+    if target is None:
+        return ["No target error given (`--target-error`): no recommendation."]
+    if rec is None:
+        return [f"**No setting on the grid meets the target error {target:.3g} m**; the most "
+                f"accurate run reaches {_fmt(summary['best_error_m'])} m. Refine the grid "
+                "(more cells)."]
+    lines = [f"**Recommended** for a target error of {target:.3g} m: {_setting(rec)} — error "
+             f"{rec['error_m']:.3g} m in {rec['wall_time_s']:.3g} s (noise "
+             f"{rec.get('wall_time_noise_s', 0.0):.2g} s, spread "
+             f"{rec.get('wall_time_spread_s', 0.0):.2g} s)."]
+    ties = rec.get("timing_ties") or []
+    if ties:
+        lines += ["", f"**Not ranked by speed:** {len(ties) + 1} settings meet the target with "
+                  "wall times inside the timing noise of the cheapest, so which is faster is "
+                  "not known; the recommendation is the most accurate of them. The others:", ""]
+        lines += [f"- {_setting(t)} — error {t['error_m']:.3g} m in {t['wall_time_s']:.3g} s "
+                  f"(noise {t['wall_time_noise_s']:.2g} s)" for t in ties]
+    return lines
 
 
 def report(ds: xr.Dataset, metric: str, summary: dict) -> str:
-    """The Markdown report: reference, recommendation, Pareto front, every run."""
+    """The Markdown report: reference, timing, recommendation, Pareto front, every run."""
+    from graflow.tradeoff import front_ties
+
     lines = [f"# {ds.attrs['title']}", "",
              f"Metric: **{metric}** — {METRICS[metric]} [m]. Reference: "
              f"{summary['reference']['cells']} cells, Cr {summary['reference']['courant']}, "
@@ -108,33 +182,33 @@ def report(ds: xr.Dataset, metric: str, summary: dict) -> str:
              f"`reference.nc`); its own error, extrapolated from the two finest grids at the "
              f"observed order, is about {_fmt(summary['reference']['estimated_error_m'])} m.",
              ""]
-    rec = summary["recommendation"]
-    if summary["target_error_m"] is None:
-        lines.append("No target error given (`--target-error`): no recommendation.")
-    elif rec is None:
-        lines.append(f"**No setting on the grid meets the target error "
-                     f"{summary['target_error_m']:.3g} m**; the most accurate run reaches "
-                     f"{_fmt(summary['best_error_m'])} m. Refine the grid (more cells).")
-    else:
-        lines.append(f"**Recommended** for a target error of {summary['target_error_m']:.3g} m: "
-                     + ", ".join(f"{k} = {rec[k]}" for k in KNOBS)
-                     + f" — error {rec['error_m']:.3g} m in {rec['wall_time_s']:.3g} s.")
+    lines += timing_lines(summary) + [""] + recommendation_lines(summary)
     lines += ["", "## Pareto front (wall time against error)", "",
-              "| cells | Cr | θ | integrator | wall time [s] | steps | error [m] |",
-              "|---:|---:|---:|---|---:|---:|---:|"]
+              "A row marked ≈ is within the timing noise of the row above it: the two are "
+              "not ranked by speed.", "",
+              "| cells | Cr | θ | integrator | wall time [s] | noise [s] | spread [s] | steps "
+              "| error [m] |",
+              "|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
     rows = []
     err = ds[f"error_{metric}"]
+    spread = ds["wall_time_spread"] if "wall_time_spread" in ds else 0 * ds["wall_time"]
+    noise = ds["wall_time_noise"] if "wall_time_noise" in ds else 0 * ds["wall_time"]
     for idx in np.argwhere(ds["on_pareto_front"].values.astype(bool)):
         sel = {k: int(i) for k, i in zip(KNOBS, idx)}
         rows.append((float(ds["wall_time"][sel]), sel))
-    for w, sel in sorted(rows, key=lambda r: r[0]):
+    ties = front_ties(ds["wall_time"].values, noise.values,
+                      ds["on_pareto_front"].values.astype(bool))
+    for (w, sel), tied in zip(sorted(rows, key=lambda r: r[0]), ties):
         vals = [ds[k].values[sel[k]] for k in KNOBS]
-        lines.append(f"| {vals[0]} | {vals[1]:g} | {vals[2]:g} | {vals[3]} | {w:.3g} | "
-                     f"{int(ds['steps'][sel])} | {float(err[sel]):.3g} |")
+        lines.append(f"| {vals[0]} | {vals[1]:g} | {vals[2]:g} | {vals[3]} | "
+                     f"{'≈ ' if tied else ''}{w:.3g} | {float(noise[sel]):.2g} | "
+                     f"{float(spread[sel]):.2g} | "
+                     f"{int(ds['steps'][sel])} | {_fmt(float(err[sel]))} |")
     failed = int((ds["run_status"].values == 0).sum())
-    lines += ["", f"{ds['wall_time'].size} runs, {failed} failed (their errors are NaN). "
-              "Every run is in `tradeoff.nc` (dimensions cells × courant × limiter_theta × "
-              "time_integrator) and `tradeoff.json`; the plot is `work_precision.png`.", "",
+    lines += ["", f"{ds['wall_time'].size} runs, {failed} failed (their errors are missing: "
+              "NaN in the files). Every run is in `tradeoff.nc` (dimensions cells × courant × "
+              "limiter_theta × time_integrator) and `tradeoff.json`; the plot is "
+              "`work_precision.png`.", "",
               "Reproduce: `" + summary["command"] + "`", ""]
     return "\n".join(lines)
 

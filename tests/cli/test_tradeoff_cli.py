@@ -56,9 +56,34 @@ def test_recommends_the_cheapest_setting_meeting_the_target(study):
     runs = summary["runs"]
     meeting = [r for r in runs if r["error_profile_rms"] is not None
                and r["error_profile_rms"] <= 0.02]
-    assert rec["wall_time_s"] == min(r["wall_time"] for r in meeting)
+    cheapest = min(meeting, key=lambda r: r["wall_time"])
+    # the cheapest, or the most accurate of the settings within the timing noise of it
+    ties = [cheapest] + [r for r in meeting if r is not cheapest and abs(
+        r["wall_time"] - cheapest["wall_time"]) <= max(
+        r["wall_time_noise"], cheapest["wall_time_noise"], 0.05 * cheapest["wall_time"])]
+    assert rec["error_m"] == min(r["error_profile_rms"] for r in ties)
+    assert len(rec["timing_ties"]) == len(ties) - 1
+    assert rec["ranked_by_time"] == (len(ties) == 1)
     assert "recommended: cells=" in output
-    assert "Recommended" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "Recommended" in report
+    if len(ties) > 1:
+        assert "Not ranked by speed" in report and "not ranked by speed" in output
+
+
+def test_each_setting_is_timed_several_times_and_the_spread_reported(study):
+    out, output = study
+    summary = json.loads((out / "tradeoff.json").read_text())
+    assert summary["repeat"] == 3 and summary["timing"]["repeat"] == 3
+    assert summary["timing"]["median_relative_spread"] >= 0
+    ds, _ = open_run(out / "tradeoff.nc")
+    assert ds["wall_time_spread"].attrs["units"] == "s"
+    assert (ds["wall_time_spread"] >= 0).all() and (ds["wall_time_spread"] > 0).any()
+    report = (out / "report.md").read_text()
+    assert "timed 3 times" in report and "| noise [s] | spread [s] |" in report
+    assert "timing: fastest of 3 per setting; noise (second fastest - fastest) median" in output
+    assert (ds["wall_time_noise"] >= 0).all()
+    assert (ds["wall_time_noise"] <= ds["wall_time_spread"]).all()
 
 
 def test_second_study_reuses_the_reference_and_gives_the_same_errors(study):
@@ -74,6 +99,16 @@ def test_second_study_reuses_the_reference_and_gives_the_same_errors(study):
     b = np.array([r["error_profile_rms"] for r in second["runs"]])
     np.testing.assert_array_equal(a, b)  # deterministic solver, same reference
     assert second["recommendation"] is None  # no --target-error this time
+
+
+def test_timed_once_says_the_noise_is_unknown(tmp_path):
+    out = tmp_path / "once"
+    res = runner.invoke(app, ["tradeoff", SCENE, "-o", str(out), "--cells", "50",
+                              "--courant", "0.4", "--theta", "1.3", "--integrator", "ssp_rk2",
+                              "--reference-cells", "100", "--repeat", "1", "-q"])
+    assert res.exit_code == 0, res.output
+    assert "timed once" in res.output
+    assert "timed once: the timing noise is unknown" in (out / "report.md").read_text()
 
 
 @pytest.mark.parametrize("extra, words", [

@@ -111,3 +111,65 @@ def test_errors_of_a_known_offset_and_front_shift():
     # a run that stopped early (fewer output times) has no defined error
     short = _ds(shifted[:2], coarse_x, times[:2])
     assert all(np.isnan(v) for v in errors(short, ref).values())
+
+
+def test_timings_inside_the_noise_are_not_ranked():
+    from graflow.tradeoff.pareto import NOISE_FLOOR, recommend, timing_noise, timing_ties
+
+    assert timing_noise(1.0, 0.01, 2.0, 0.3) == 0.3  # the larger noise
+    assert timing_noise(1.0, 0.0, 1.2, 0.0) == NOISE_FLOOR * 1.0  # at least the floor
+    cost = np.array([1.00, 1.02, 1.30, 0.50, 1.04])
+    spread = np.array([0.03, 0.01, 0.02, 0.0, 0.05])
+    error = np.array([0.010, 0.008, 0.001, 0.5, 0.009])
+    # 0 is the cheapest meeting 0.01; 1 (0.02 s slower, spread 0.03) and 4 (0.04 s, spread
+    # 0.05) are inside the noise, 2 (0.3 s slower) and 3 (too inaccurate) are not
+    assert sorted(timing_ties(cost, spread, 0, [0, 1, 2, 4])) == [0, 1, 4]
+    choice, ties = recommend(cost, spread, error, 0.01)
+    assert ties == [1, 4, 0] and choice == 1  # the most accurate of the tied settings
+    # without spread the floor still ties timings 2 % and 4 % apart
+    assert recommend(cost, np.zeros(5), error, 0.01) == (1, [1, 4, 0])
+    # timings told apart: the cheapest is chosen alone, though less accurate
+    choice, ties = recommend(np.array([1.0, 1.5]), np.zeros(2), np.array([0.01, 0.001]), 0.01)
+    assert (choice, ties) == (0, [0])
+    assert recommend(cost, spread, error, 1e-4) == (None, [])
+
+
+def _overlaps(fig) -> list[tuple[str, str]]:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    out = []
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            labels = [t for t in axis.get_ticklabels(which="both")
+                      if t.get_visible() and t.get_text()]
+            boxes = [t.get_window_extent(renderer) for t in labels]
+            out += [(labels[i].get_text(), labels[j].get_text())
+                    for i in range(len(boxes)) for j in range(i + 1, len(boxes))
+                    if boxes[i].overlaps(boxes[j])]
+    return out
+
+
+@pytest.mark.parametrize("times", [(0.0013, 0.0021), (0.0013, 0.09), (1e-3, 40.0)])
+def test_work_precision_tick_labels_do_not_overlap(times):
+    from graflow.tradeoff import TradeoffGrid
+    from graflow.tradeoff.output import dataset, work_precision_figure
+
+    grid = TradeoffGrid(cells=(50, 100, 200), courant=(0.2, 0.4, 0.8), limiter_theta=(1.3,),
+                        time_integrator=("forward_euler", "ssp_rk3"))
+    shape = grid.shape()
+    rng = np.random.default_rng(1)
+    wall = np.exp(rng.uniform(*np.log(times), shape))
+    table = {"wall_time": wall, "wall_time_spread": 0.1 * wall, "wall_time_noise": 0.05 * wall,
+             "steps": np.ones(shape, np.int64), "status": np.ones(shape, np.int8)}
+    for name in ("profile_rms", "profile_max", "front_rms", "runout", "gauge_rms"):
+        table[name] = np.exp(rng.uniform(np.log(1e-3), np.log(2e-2), shape))
+    front = pareto_mask(wall, table["profile_rms"]).reshape(shape).astype(np.int8)
+    ds = dataset(grid, table, front, {"title": "t", "graflow_metric": "profile_rms"})
+    fig = work_precision_figure(ds, "profile_rms", 5e-3, None)
+    assert _overlaps(fig) == []
+    ax = fig.axes[0]
+    assert len([t for t in ax.xaxis.get_ticklabels() if t.get_text()]) >= 2
+    assert ax.get_legend() is not None
