@@ -217,3 +217,16 @@ def test_gauge_figure_title_fits_and_axisymmetric_positions_read_r():
     assert "flow height at the gauges" in ax.get_title()
     fig = gauge_figure(_axisymmetric(ds), g, {"upstream": 1.0}, "axisymmetric")
     assert _labels(fig.axes[0]) == ["upstream (r = 1 m)"]
+
+
+def test_the_cli_draws_with_agg_and_only_where_it_plots():
+    import subprocess
+    import sys
+
+    code = ("import matplotlib; matplotlib.use('svg'); from typer.testing import CliRunner; "
+            "from graflow.cli import app; r = CliRunner(); "
+            "r.invoke(app, ['variables']); a = matplotlib.get_backend(); "
+            "r.invoke(app, ['plot', 'no-such-file.nc']); print(a, matplotlib.get_backend())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert [b.lower() for b in out] == ["svg", "agg"]
