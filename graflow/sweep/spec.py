@@ -410,18 +410,22 @@ def expand(spec: SweepSpec, root: str | Path = ".") -> SweepPlan:
             values[path] = _axis_values(path, axis, design, spec)
         except SweepSpecError as exc:
             problems += exc.errors
+    reserved = {"member", "time", "x", "cell", "station", "gauge_time"}
     names = {}
     for path, axis in spec.axes.items():
-        name = axis.name if isinstance(axis, Axis) and axis.name else path.split(".")[-1]
-        if not name[:1].isalpha():
-            name = "axis_" + "_".join(path.split("."))
+        if isinstance(axis, Axis) and axis.name:
+            names[path] = axis.name
+            continue
+        name = path.split(".")[-1]
+        if not name[:1].isalpha() or name in reserved:  # the whole path, as one name
+            name = "_".join(path.split("."))
+            name = name if name[:1].isalpha() else "axis_" + name
         names[path] = name
     for name in set(names.values()):
         if list(names.values()).count(name) > 1:
             clash = [p for p, n in names.items() if n == name]
             problems.append(f"axes: {', '.join(clash)} all make the coordinate {name!r}; "
                             "give each a distinct name")
-    reserved = {"member", "time", "x", "cell", "station", "gauge_time"}
     problems += [f"axes.{p}: the coordinate name {n!r} is reserved; give another name"
                  for p, n in names.items() if n in reserved]
     if design == "zip":
