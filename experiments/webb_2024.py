@@ -19,7 +19,8 @@ the scores' sensitivity to each):
   Nature 441) for glass beads (tan 20.9° = 0.38, tan 32.76° = 0.64); β, 𝓛 of Gray & Edwards
   (2014), the schema's defaults;
 * the mixture closures of the model paper's Table 2: φ^c = 0.585, K2 = 25, K3 = 4.09,
-  K4 = 1.8, μ(Iv) 0.32 / 0.7 / I0 = 0.005 (Boyer et al. 2011; Pailha & Pouliquen 2009);
+  K4 = 1.8, μ(Iv) 0.32 / 0.7 / I0 = 0.005 (Boyer et al. 2011; Pailha & Pouliquen 2009); the
+  mixture's basal friction is its μ(Iv), the beads' μ(I) acts in a pure-grain layer only;
 * Manning n = 0.01 √(ν/ν_water) (docs/cases.md, the rule of the model paper's Section 2.8),
   at most 0.1 (the top of Chertock et al.'s range; the 157 mPa s glycerol would give 0.113);
 * the radial domain 0.4 m, closed by a wall; 1 mm cells;
@@ -226,6 +227,8 @@ class Webb2024(ExperimentCase):
     k3: float = Field(4.09, description="K3 (Table 2)")
     k4: float = Field(1.8, description="K4 (Table 2)")
     dilatancy: bool = Field(True, description="granular dilatancy (Table 2 closures)")
+    iv_mu1: float = Field(0.32, description="μ1 of the mixture's μ(Iv) basal friction "
+                                            "(Table 2, Boyer et al. 2011)")
     release_delay: float = Field(0.0, ge=0, description="model release after frame 0 [s] "
                                                         "(upstream README: frame 0 = release)")
     grain_threshold: float = Field(0.25, gt=0, description="grain front: grain volume per "
@@ -251,7 +254,9 @@ class Webb2024(ExperimentCase):
                 "K2 × 0.5": {"k2": 12.5}, "K2 × 2": {"k2": 50.0},
                 "K3 × 0.5": {"k3": 2.045}, "K3 × 2": {"k3": 8.18},
                 "K4 × 0.5": {"k4": 0.9}, "K4 × 2": {"k4": 3.6},
-                "no dilatancy": {"dilatancy": False}}
+                "no dilatancy": {"dilatancy": False},
+                "mixture μ(Iv) μ1 0.25": {"iv_mu1": 0.25},
+                "mixture μ(Iv) μ1 0.40": {"iv_mu1": 0.40}}
 
     def run_end_time(self, code: str) -> float:
         if self.end_time is not None:
@@ -290,7 +295,9 @@ class Webb2024(ExperimentCase):
                           "rheology": {"kind": "mu_i", "mu1": self.mu1, "mu2": self.mu2}}
         data["mixture"] = {"critical_volume_fraction": self.critical_fraction,
                            "k2": self.k2, "k3": self.k3, "k4": self.k4,
-                           "dilatancy": self.dilatancy}
+                           "dilatancy": self.dilatancy,
+                           "rheology": {"kind": "mu_iv", "mu1": self.iv_mu1, "mu2": 0.7,
+                                        "i0": 0.005}}
         data["initial"] = {"mixture_layer": {"thickness": box(c.grain_height),
                                              "solid_volume_fraction": {"background": c.packing}}}
         if c.fluid_height > c.grain_height:
