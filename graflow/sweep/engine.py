@@ -139,7 +139,7 @@ class Engine:
             n = self.workers or os.cpu_count() or 1
             self._cluster = LocalCluster(
                 n_workers=n, threads_per_worker=1, processes=True,
-                dashboard_address=":0" if _has_dashboard() else None,
+                dashboard_address=":0",  # a free port: other clusters may hold 8787
                 silence_logs=logging.ERROR)
             self._client = Client(self._cluster)
         link = None

@@ -81,7 +81,7 @@ def test_scheduler_option_gives_the_same_dataset(tmp_path):
         import logging, pathlib, time
         from distributed import LocalCluster
         cluster = LocalCluster(host="127.0.0.1", n_workers=1, threads_per_worker=1,
-                               processes=True, dashboard_address=None, scheduler_port=0,
+                               processes=True, dashboard_address=":0", scheduler_port=0,
                                silence_logs=logging.ERROR)
         pathlib.Path({str(address_file)!r}).write_text(cluster.scheduler_address)
         while True:
