@@ -2,17 +2,72 @@
 
 from __future__ import annotations
 
+import math
+import re
 from pathlib import Path
 
+from graflow.campaign.resolution import RUNOUT_FRACTION
+
 MARKS = {True: "✔", False: "✘", None: "?"}
+MISSING = "missing"
+#: a number that is not one in a detail text ("nan", "nan cm", "inf m"): written "missing"
+_NOT_A_NUMBER = re.compile(r"(?<![\w.])[-+]?(?:nan|inf)(?:\s*(?:cm|mm|km|m|s|%))?(?![\w])",
+                           re.IGNORECASE)
 
 
 def _cell(text: object) -> str:
-    return str(text).replace("|", "\\|").replace("\n", " ")
+    return _text(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _text(text: object) -> str:
+    """A detail text with its not-a-number values written "missing"."""
+    return _NOT_A_NUMBER.sub(MISSING, str(text))
+
+
+def _value(r: dict) -> str:
+    """The value of a comparison row with its units; "missing" where there is none."""
+    value = r.get("value")
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return _cell(value) if value not in (None, "") else MISSING
+    text = _fmt(float(value), ".4g")
+    return text if text == MISSING else f"{text} {r.get('units') or ''}".strip()
 
 
 def _fmt(value: float | None, spec: str = ".3g") -> str:
-    return "—" if value is None else format(value, spec)
+    """A number, "—" where there is none to give (not applicable), "missing" where it could
+    not be computed (NaN, infinite)."""
+    if value is None:
+        return "—"
+    if isinstance(value, float) and not math.isfinite(value):
+        return MISSING
+    return format(value, spec)
+
+
+TOLERANCE_RULE = (
+    "Each front change is set against a tolerance: the measurement uncertainty of the "
+    f"front where the case states one, else {RUNOUT_FRACTION:.0%} of the run's run-out (its "
+    "final minus its initial front; the domain length where the front does not travel), "
+    "never less than one cell; ✔ within it, ✘ beyond, ? no front.")
+
+
+def _front(r: dict) -> str:
+    """The front change of a row as computed ("—" where not run)."""
+    if r.get("status") == "not applicable":
+        return "—"
+    if r.get("front_change"):
+        return _cell(r["front_change"])
+    return _fmt(r.get("value"), ".3g")
+
+
+def _tolerance(r: dict) -> str:
+    tol, dx = r.get("tolerance_m"), r.get("dx_m")
+    if not isinstance(tol, (int, float)):
+        return "—"
+    if isinstance(dx, (int, float)) and math.isfinite(dx) and dx > 0:
+        from graflow.campaign.resolution import rounded
+
+        return rounded(tol, dx / 4)
+    return f"{tol:.3g}"
 
 
 def case_section(entry: dict, rows: list[dict], out_dir: Path, data_dir: Path) -> str:
@@ -41,10 +96,10 @@ def case_section(entry: dict, rows: list[dict], out_dir: Path, data_dir: Path) -
         lines.append("The case defines no signature.")
     for r in sigs:
         if r["status"] == "error":
-            lines.append(f"- ⚠ **{r['metric']}**: {r['detail']}")
+            lines.append(f"- ⚠ **{r['metric']}**: {_text(r['detail'])}")
             continue
         desc = f" — {r['description']}" if r.get("description") else ""
-        lines.append(f"- {MARKS[r['passed']]} **{r['metric']}**{desc}: {r['detail']}")
+        lines.append(f"- {MARKS[r['passed']]} **{r['metric']}**{desc}: {_text(r['detail'])}")
 
     lines += ["", "### Comparison with measurements", ""]
     comp = [r for r in mine if r["kind"] in ("comparison", "data")]
@@ -64,26 +119,32 @@ def case_section(entry: dict, rows: list[dict], out_dir: Path, data_dir: Path) -
             lines += [f"*{info['note']}*", ""]
         lines += ["| run | metric | status | value | detail |", "|---|---|---|---:|---|"]
         for r in comp:
-            value = r.get("value")
-            value = _fmt(value, ".4g") if isinstance(value, (int, float)) else _cell(value or "")
             lines.append(f"| {r['run'] or '—'} | {_cell(r['metric'])} | {r['status']} | "
-                         f"{value} {r.get('units') or ''} | {_cell(r.get('detail', ''))} |")
+                         f"{_value(r)} | {_cell(r.get('detail', ''))} |")
 
     res = [r for r in mine if r["kind"] == "resolution"]
     if res:
         lines += ["", "### Resolution check", "",
-                  "Every run again at twice the resolution; the change of the final front is "
-                  "set against the run's error against the measurements where there is one.",
-                  "", "| run | front change [m] | detail |", "|---|---:|---|"]
-        lines += [f"| {r['run']} | {r['value']:.4g} | {_cell(r['detail'])} |" for r in res]
+                  "Every run again at twice the resolution. " + TOLERANCE_RULE
+                  + " Between N and 2N cells a front (a cell centre) moves by an odd number "
+                  "of quarter cells of the N-cell run: the change is given to that.", "",
+                  "| run | front change | tolerance [m] | within | detail |",
+                  "|---|---:|---:|:---:|---|"]
+        lines += [f"| {r['run']} | {_front(r)} | {_tolerance(r)} | "
+                  f"{MARKS[r.get('passed')]} | {_cell(r['detail'])} |" for r in res]
     sens = [r for r in mine if r["kind"] == "sensitivity"]
     if sens:
         lines += ["", "### Sensitivity to the values the paper leaves open", "",
                   "The case rerun with another choice of each value it had to choose (see the "
-                  "case's docstring); the change of the final front and profile.", "",
-                  "| choice | run | front change [m] | detail |", "|---|---|---:|---|"]
-        lines += [f"| {_cell(r['metric'])} | {r['run']} | {_fmt(r['value'], '.4g')} | "
-                  f"{_cell(r['detail'])} |" for r in sens]
+                  "case's docstring); the change of the final front (in whole cells: both "
+                  "runs share the grid) and profile. " + TOLERANCE_RULE + " ✘: the result "
+                  "depends on the choice beyond the tolerance.", "",
+                  "| choice | run | front change [m] | detail | tolerance [m] | within |",
+                  "|---|---|---:|---|---:|:---:|"]
+        lines += [f"| {_cell(r['metric'])} | {r['run']} | {_front(r)} | "
+                  f"{_cell(r['detail'])} | {_tolerance(r)} | "
+                  f"{'—' if r['status'] == 'not applicable' else MARKS[r.get('passed')]} |"
+                  for r in sens]
     lines += ["", "### Conservation", "",
               "Relative change of the total volume of each phase between the first and the "
               "last output (volume leaving through an outflow boundary counts as a "
@@ -95,7 +156,7 @@ def case_section(entry: dict, rows: list[dict], out_dir: Path, data_dir: Path) -
         for phase in ("grain", "fluid"):
             r = vals.get(f"{phase}_volume_change")
             cells.append("—" if r is None or r["value"] is None
-                         else f"{r['value']:.3e}")
+                         else _fmt(float(r["value"]), ".3e"))
         lines.append(f"| {run} | {cells[0]} | {cells[1]} |")
     pore = [r for r in mine if r["kind"] == "pore_pressure" and r["value"] is not None]
     if pore:
@@ -106,8 +167,8 @@ def case_section(entry: dict, rows: list[dict], out_dir: Path, data_dir: Path) -
                   "suction of a dilating mixture more than doubles the load on the bed "
                   "contacts (docs/two-phase.md, Section 3.3).", "",
                   "| run | metric | value | where |", "|---|---|---:|---|"]
-        lines += [f"| {r['run']} | {r['metric']} | {r['value']:.3g} | {_cell(r['detail'])} |"
-                  for r in pore]
+        lines += [f"| {r['run']} | {r['metric']} | {_fmt(float(r['value']))} | "
+                  f"{_cell(r['detail'])} |" for r in pore]
 
     extra = getattr(case, "report_sections", None)  # the case's own sections, if any
     if extra is not None:

@@ -1,37 +1,174 @@
-"""Resolution check of a campaign: every run again at twice the case's resolution, and how
-much its results move (final front position, final thickness profile), set against the
-error of the run against the measurements where the case has one."""
+"""Resolution check and sensitivity reruns of a campaign: how far a run's results move
+(final front position, final thickness profile) at twice the case's resolution, or with
+another choice of a value the paper leaves open, each set against a stated tolerance and
+marked passed (✔) or failed (✘).
+
+The tolerance of a run's front is, in this order:
+
+* the measurement uncertainty of its front, where the case states one
+  (``case.measurement_uncertainties(results)``: run → metres);
+* else :data:`RUNOUT_FRACTION` of the run's run-out (final front minus initial front), or of
+  the domain length where the front does not travel (a bed wet from end to end);
+
+and never less than one cell of the run (a front is located to a cell).  Front changes are
+rounded to what the grids resolve: fronts are cell centres, so between N and 2N cells a
+front moves by an odd number of quarter cells (dx/4, dx of the N-cell run) and between two
+runs on one grid by whole cells; they are written in metres and in cells.  A run without a
+front (no cell thicker than :data:`THRESHOLD`) has a missing change, never a pass.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from graflow.campaign.metrics import COLUMNS
 
 THRESHOLD = 1e-3  # m: a front is the farthest x with more than 1 mm of flow
+#: tolerance of a front change without a measurement uncertainty, as a fraction of the
+#: run-out
+RUNOUT_FRACTION = 0.05
+MISSING = "missing"
 
 
-def _total(ds):
-    return sum(ds[v].values[-1] for v in ("grain_layer_thickness", "fluid_layer_thickness",
-                                          "mixture_layer_thickness") if v in ds)
+def _total(ds, k: int = -1):
+    return sum(ds[v].values[k] for v in ("grain_layer_thickness", "fluid_layer_thickness",
+                                         "mixture_layer_thickness") if v in ds)
 
 
 def _front(x, h):
     wet = h > THRESHOLD
-    return float(x[wet].max()) if wet.any() else float("nan")
+    return float(x[wet].max()) if np.any(wet) else float("nan")
+
+
+def cell_size(ds) -> float:
+    """The mean cell width of a run (its grids are uniform)."""
+    x = np.asarray(ds["x"].values, dtype=float)
+    return float(np.mean(np.diff(x))) if x.size > 1 else float("nan")
+
+
+def runout(ds) -> float:
+    """How far the front of a run travels: final minus initial front [m] (NaN without a
+    front)."""
+    x = np.asarray(ds["x"].values, dtype=float)
+    return _front(x, _total(ds, -1)) - _front(x, _total(ds, 0))
 
 
 def compare_resolutions(base, fine) -> dict:
-    """Front and L1 profile change between a run (N cells) and its rerun at 2N."""
+    """Front and L1 profile change between a run (N cells) and another (its rerun at 2N,
+    or a variant on the same grid)."""
     xb, xf = base["x"].values, fine["x"].values
     hb, hf = _total(base), _total(fine)
-    hf_on_b = hf.reshape(len(xb), -1).mean(axis=1) if len(xf) == 2 * len(xb) else np.interp(xb, xf, hf)
+    hf_on_b = (hf.reshape(len(xb), -1).mean(axis=1) if len(xf) == 2 * len(xb)
+               else np.interp(xb, xf, hf))
     return {"front_change_m": abs(_front(xf, hf) - _front(xb, hb)),
             "profile_l1_change_m": float(np.mean(np.abs(hf_on_b - hb))),
             "max_thickness_m": float(hb.max())}
 
 
+def tolerance(ds, uncertainty: float | None = None) -> tuple[float, str]:
+    """``(tolerance [m], where it comes from)`` of a front change of run ``ds``."""
+    dx = cell_size(ds)
+    if uncertainty is not None and math.isfinite(uncertainty) and uncertainty > 0:
+        tol, source = float(uncertainty), "measurement uncertainty of the front"
+    else:
+        travel = abs(runout(ds))
+        if math.isfinite(travel) and travel > 0:
+            tol, source = RUNOUT_FRACTION * travel, (
+                f"{RUNOUT_FRACTION:.0%} of the run-out {rounded(travel, dx)} m")
+        else:
+            length = float(ds["x"].values[-1] - ds["x"].values[0]) + dx
+            tol, source = RUNOUT_FRACTION * length, (
+                f"{RUNOUT_FRACTION:.0%} of the domain length {rounded(length, dx)} m (the "
+                "front does not travel)")
+    if math.isfinite(dx) and tol < dx:
+        tol, source = dx, source + f", raised to one cell (dx = {dx:.3g} m)"
+    return tol, source
+
+
+def _decimals(quantum: float) -> int:
+    """Decimals that show multiples of ``quantum`` (m): those of ``quantum`` itself (0.025:
+    3), or one past its first significant digit where it has no short decimal form."""
+    if not (math.isfinite(quantum) and quantum > 0):
+        return 3
+    for d in range(10):
+        if abs(round(quantum, d) - quantum) <= 1e-6 * quantum:
+            return d
+    return max(0, 1 - math.floor(math.log10(quantum)))
+
+
+def rounded(value: float, quantum: float) -> str:
+    """``value`` in metres to the decimals of ``quantum``."""
+    return f"{value:.{_decimals(quantum)}f}"
+
+
+def front_quantum(base, other) -> float:
+    """What a front change between two runs resolves, in cells of ``base``: 1 on one grid,
+    1/4 between N and 2N cells, 0 (nothing known) otherwise."""
+    n, m = len(base["x"]), len(other["x"])
+    return 1.0 if n == m else 0.25 if m == 2 * n else 0.0
+
+
+def front_text(change: float | None, dx: float, quantum_cells: float) -> str:
+    """A front change in metres and in cells of width ``dx``, rounded to
+    ``quantum_cells`` cells (1/4 between N and 2N cells, 1 on one grid; 0: three
+    significant digits); "missing" for a missing change."""
+    if change is None or not math.isfinite(change):
+        return MISSING
+    if not (math.isfinite(dx) and dx > 0 and quantum_cells > 0):
+        return f"{change:.3g} m"
+    cells = round(change / dx / quantum_cells) * quantum_cells
+    unit = "cell" if cells == 1 else "cells"
+    return f"{rounded(cells * dx, quantum_cells * dx)} m ({cells:g} {unit})"
+
+
+def _quantised(change: float, dx: float, quantum_cells: float) -> float | None:
+    if not math.isfinite(change):
+        return None
+    if not (math.isfinite(dx) and dx > 0 and quantum_cells > 0):
+        return float(change)
+    return float(round(change / dx / quantum_cells) * quantum_cells * dx)
+
+
+def _uncertainties(case, results: dict) -> dict:
+    hook = getattr(case, "measurement_uncertainties", None)
+    if hook is None:
+        return {}
+    try:
+        return dict(hook(results) or {})
+    except (KeyError, ValueError, FileNotFoundError):
+        return {}
+
+
+def _judged_row(case_name: str, run: str, kind: str, metric: str, change: dict, ds,
+                quantum_cells: float, uncertainty: float | None, detail: str,
+                description: str) -> dict:
+    """A resolution or sensitivity row: the front change against its tolerance.  Status:
+    ``missing`` without a front; a resolution row ``ok`` or ``failed`` (the run is not
+    resolved to its tolerance), a sensitivity row ``ok`` (``passed`` tells whether the
+    choice moves the front beyond the tolerance)."""
+    dx = cell_size(ds)
+    tol, source = tolerance(ds, uncertainty)
+    value = _quantised(change["front_change_m"], dx, quantum_cells)
+    passed = None if value is None else bool(value <= tol)
+    text = front_text(value, dx, quantum_cells)
+    verdict = {True: "✔ within", False: "✘ beyond", None: "? no front:"}[passed]
+    detail = (f"{detail}front moves {text}, mean |Δh| {change['profile_l1_change_m']:.3g} m; "
+              f"{verdict} the tolerance {rounded(tol, dx / 4)} m ({source})")
+    return {col: "" for col in COLUMNS} | {
+        "case": case_name, "run": run, "kind": kind, "metric": metric,
+        "status": MISSING if passed is None else (
+            "failed" if kind == "resolution" and not passed else "ok"),
+        "passed": passed, "value": value, "units": "m", "detail": detail,
+        "description": description, "front_change": text, "tolerance_m": tol,
+        "tolerance_source": source, "dx_m": dx}
+
+
 def resolution_rows(case_name: str, case, results: dict, fine_results: dict) -> list[dict]:
+    """One row per run that has its rerun at twice the resolution: the change of its final
+    front against the tolerance (:func:`tolerance`), and the run's error against the
+    measurements where the case has one (``case.measurement_errors``)."""
     errors = {}
     measure = getattr(case, "measurement_errors", None)
     if measure is not None:
@@ -39,32 +176,33 @@ def resolution_rows(case_name: str, case, results: dict, fine_results: dict) -> 
             errors = measure(results) or {}
         except (KeyError, ValueError, FileNotFoundError):
             errors = {}
+    uncertainties = _uncertainties(case, results)
     rows = []
     for run, ds in results.items():
         if run not in fine_results:
             continue
         c = compare_resolutions(ds, fine_results[run])
         err = errors.get(run)
-        below = None if err is None else bool(c["front_change_m"] < err)
-        detail = (f"front moves {c['front_change_m']:.4g} m, mean |Δh| "
-                  f"{c['profile_l1_change_m']:.3g} m (max h {c['max_thickness_m']:.3g} m) "
-                  f"from {len(ds['x'])} to {len(fine_results[run]['x'])} cells; ")
-        detail += ("no measurement error to compare with" if err is None else
-                   f"error against the measurements {err:.4g} m: "
-                   + ("below it" if below else "NOT below it"))
-        rows.append({col: "" for col in COLUMNS} | {
-            "case": case_name, "run": run, "kind": "resolution", "metric": "front_change",
-            "status": "ok" if below is not False else "failed", "passed": below,
-            "value": c["front_change_m"], "units": "m", "detail": detail,
-            "description": "change of the final front at twice the resolution"})
+        detail = (f"from {len(ds['x'])} to {len(fine_results[run]['x'])} cells "
+                  f"(max h {c['max_thickness_m']:.3g} m): ")
+        row = _judged_row(case_name, run, "resolution", "front_change", c, ds,
+                          front_quantum(ds, fine_results[run]),
+                          uncertainties.get(run), detail,
+                          "change of the final front at twice the resolution")
+        row["detail"] += ("; no measurement error to compare with" if err is None else
+                          f"; error against the measurements {err:.3g} m")
+        rows.append(row)
     return rows
 
 
 def sensitivity_rows(case_name: str, results: dict, variants: dict[str, dict],
-                     unchanged: dict[str, list[str]] | None = None) -> list[dict]:
-    """One row per (chosen value, run): how far the final front and profile move; a run
-    whose scene the choice leaves unchanged (``unchanged[label]``, not run) gets a row
-    "not applicable" without a value."""
+                     unchanged: dict[str, list[str]] | None = None, case=None) -> list[dict]:
+    """One row per (chosen value, run): how far the final front and profile move, against
+    the tolerance (:func:`tolerance`); a run whose scene the choice leaves unchanged
+    (``unchanged[label]``, not run) gets a row "not applicable" without a value."""
+    description = ("change of the final front with another choice of a value the paper "
+                   "leaves open")
+    uncertainties = _uncertainties(case, results) if case is not None else {}
     rows = []
     for label, variant in variants.items():
         for run in (unchanged or {}).get(label, []):
@@ -72,17 +210,12 @@ def sensitivity_rows(case_name: str, results: dict, variants: dict[str, dict],
                 "case": case_name, "run": run, "kind": "sensitivity", "metric": label,
                 "status": "not applicable", "passed": None, "value": None, "units": "m",
                 "detail": f"{label}: leaves this run's scene unchanged (not run)",
-                "description": "change of the final front with another choice of a value the "
-                               "paper leaves open"})
+                "description": description})
         for run, ds in results.items():
             if run not in variant:
                 continue
             c = compare_resolutions(ds, variant[run])
-            rows.append({col: "" for col in COLUMNS} | {
-                "case": case_name, "run": run, "kind": "sensitivity", "metric": label,
-                "status": "ok", "passed": None, "value": c["front_change_m"], "units": "m",
-                "detail": f"{label}: front moves {c['front_change_m']:.4g} m, mean |Δh| "
-                          f"{c['profile_l1_change_m']:.3g} m",
-                "description": "change of the final front with another choice of a value the "
-                               "paper leaves open"})
+            rows.append(_judged_row(case_name, run, "sensitivity", label, c, ds,
+                                    front_quantum(ds, variant[run]),
+                                    uncertainties.get(run), f"{label}: ", description))
     return rows

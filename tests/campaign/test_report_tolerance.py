@@ -1,0 +1,130 @@
+"""Reports that decide: resolution and sensitivity rows against a stated tolerance (✔/✘),
+front changes rounded to what the grids resolve, missing values written "missing"."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+from typing import ClassVar
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from graflow.campaign.report import case_section
+from graflow.campaign.resolution import (RUNOUT_FRACTION, front_text, resolution_rows,
+                                         sensitivity_rows, tolerance)
+
+
+def _run(cells: int, fronts: tuple[float, float], length: float = 4.0) -> xr.Dataset:
+    """A fluid layer 0.1 m deep up to ``fronts[0]`` at t = 0 and ``fronts[1]`` at the end."""
+    dx = length / cells
+    x = (np.arange(cells) + 0.5) * dx
+    h = np.array([np.where(x < f, 0.1, 0.0) for f in fronts])
+    return xr.Dataset({"fluid_layer_thickness": (("time", "x"), h)},
+                      coords={"x": x, "time": [0.0, 1.0]})
+
+
+def test_front_changes_are_rounded_to_quarter_cells_and_judged_against_the_runout():
+    base = _run(40, (1.0, 3.0))  # dx 0.1 m: last wet centre 2.95 m; run-out 2.0 m
+    fine = _run(80, (1.0, 3.05))  # dx 0.05 m: last wet centre 3.025 m -> moves 0.75 cells
+    row, = resolution_rows("c", SimpleNamespace(), {"r": base}, {"r": fine})
+    assert row["front_change"] == "0.075 m (0.75 cells)"
+    assert row["value"] == pytest.approx(0.075)
+    assert row["tolerance_m"] == pytest.approx(RUNOUT_FRACTION * 2.0)  # 0.1 m
+    assert row["passed"] is True and row["status"] == "ok"
+    assert "✔ within the tolerance 0.100 m (5% of the run-out 2.0 m)" in row["detail"]
+    assert "no measurement error to compare with" in row["detail"]
+    far = _run(80, (1.0, 3.3))
+    row, = resolution_rows("c", SimpleNamespace(), {"r": base}, {"r": far})
+    assert row["front_change"] == "0.325 m (3.25 cells)"
+    assert row["passed"] is False and row["status"] == "failed"
+    assert "✘ beyond" in row["detail"]
+
+
+def test_the_measurement_uncertainty_is_the_tolerance_where_the_case_states_one():
+    class Measured:
+        def measurement_uncertainties(self, results):
+            return {"r": 0.4}
+
+        def measurement_errors(self, results):
+            return {"r": 0.5}
+
+    base, far = _run(40, (1.0, 3.0)), _run(80, (1.0, 3.3))
+    row, = resolution_rows("c", Measured(), {"r": base}, {"r": far})
+    assert row["tolerance_m"] == 0.4 and row["passed"] is True
+    assert "measurement uncertainty of the front" in row["tolerance_source"]
+    assert "error against the measurements 0.5 m" in row["detail"]
+    rows = sensitivity_rows("c", {"r": base}, {"wetter": {"r": _run(40, (1.0, 3.5))}},
+                            case=Measured())
+    assert rows[0]["front_change"] == "0.5 m (5 cells)" and rows[0]["passed"] is False
+
+
+def test_tolerance_is_at_least_one_cell_and_falls_back_to_the_domain_length():
+    tol, source = tolerance(_run(40, (1.0, 1.2)))  # 5 % of 0.2 m = 1 cm < dx = 0.1 m
+    assert tol == pytest.approx(0.1) and "raised to one cell" in source
+    wet = _run(40, (9.0, 9.0))  # wet from end to end: the front does not travel
+    tol, source = tolerance(wet)
+    assert tol == pytest.approx(RUNOUT_FRACTION * 4.0) and "domain length" in source
+
+
+def test_sensitivity_changes_on_one_grid_are_whole_cells_and_missing_fronts_missing():
+    base = _run(40, (1.0, 3.0))
+    rows = sensitivity_rows("c", {"r": base, "dry": _run(40, (-1.0, -1.0))},
+                            {"choice": {"r": _run(40, (1.0, 3.3)), "dry": _run(40, (-1, -1))}},
+                            {"other": ["r"]} | {"choice": []})
+    by = {(r["metric"], r["run"]): r for r in rows}
+    assert by[("choice", "r")]["front_change"] == "0.3 m (3 cells)"
+    assert by[("choice", "r")]["passed"] is False and by[("choice", "r")]["status"] == "ok"
+    missing = by[("choice", "dry")]
+    assert missing["front_change"] == "missing" and missing["value"] is None
+    assert missing["passed"] is None and missing["status"] == "missing"
+    assert "nan" not in missing["detail"]
+    assert front_text(float("nan"), 0.1, 1) == "missing"
+    assert front_text(0.1, 0.1, 1) == "0.1 m (1 cell)"
+
+
+class _Case:
+    title: ClassVar[str] = "a case"
+    reference: ClassVar[str] = "someone (2020)"
+    cells = 40
+
+
+def _section(rows) -> str:
+    scene = SimpleNamespace(domain=SimpleNamespace(cells=40, dx=0.1))
+    entry = {"name": "c", "case": _Case(), "cells_override": False, "scenes": {"r": scene},
+             "runs": {"r": {"steps": 10, "wall_time_s": 0.5, "status": "completed",
+                            "paths": ["fluid_layer"]}},
+             "data": {"present": ["f.csv"], "missing": [], "note": "", "curves": []},
+             "plots": {"r": []}}
+    return case_section(entry, rows, Path("/tmp"), Path("/tmp"))
+
+
+def test_report_tables_mark_each_row_and_write_missing_values_as_missing():
+    base = _run(40, (1.0, 3.0))
+    rows = resolution_rows("c", SimpleNamespace(), {"r": base}, {"r": _run(80, (1.0, 3.3))})
+    rows += sensitivity_rows("c", {"r": base}, {"choice": {"r": _run(40, (1.0, 3.0))},
+                                                "unused": {}}, {"unused": ["r"]})
+    rows += [
+        {"case": "c", "run": None, "kind": "signature", "metric": "fronts", "status": "failed",
+         "passed": False, "value": None, "detail": "RMS fluid front nan cm, grain 3.1 cm",
+         "description": ""},
+        {"case": "c", "run": "r", "kind": "comparison", "metric": "rms:f", "status": "ok",
+         "passed": None, "value": float("nan"), "units": "m", "detail": "rms = nan"},
+        {"case": "c", "run": "r", "kind": "comparison", "metric": "rms:g", "status": "missing",
+         "passed": None, "value": None, "units": "m", "detail": "file not found"},
+        {"case": "c", "run": "r", "kind": "conservation", "metric": "grain_volume_change",
+         "status": "ok", "passed": None, "value": float("nan"), "detail": ""},
+    ]
+    text = _section(rows)
+    assert "nan" not in text.lower().replace("financ", "")
+    assert "RMS fluid front missing, grain 3.1 cm" in text
+    assert "| r | rms:f | ok | missing | rms = missing |" in text
+    assert "| r | rms:g | missing | missing | file not found |" in text
+    assert "| r | missing | — |" in text  # conservation: NaN missing, no fluid row: —
+    assert "| r | 0.325 m (3.25 cells) | 0.100 | ✘ |" in text
+    assert "| choice | r | 0.0 m (0 cells) | choice: front moves 0.0 m (0 cells)" in text
+    assert "| 0.100 | ✔ |" in text
+    assert "| unused | r | — | unused: leaves this run's scene unchanged (not run) | — | — |" \
+        in text
+    assert "5% of the run's run-out" in text and "measurement uncertainty" in text
