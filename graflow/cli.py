@@ -19,6 +19,7 @@ Exit codes of ``graflow run`` (the other commands use 0, 2 and 3 alike):
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
@@ -132,24 +133,176 @@ def run(
         "--output", "-o", help="Output NetCDF file.",
         show_default="SCENE with suffix .nc")] = None,
     overwrite: Annotated[bool, typer.Option(
-        "--overwrite", help="Let a failed run replace an existing output file (without it, "
-                            "a failed run writes OUT.failed.nc next to it).")] = False,
+        "--overwrite", help="Let this run replace an existing output file from its start "
+                            "(without it, the run writes OUT.partial.nc and replaces OUT "
+                            "when it completes; a failed run writes OUT.failed.nc).")] = False,
+    resume: Annotated[bool, typer.Option(
+        "--resume", help="Continue the incomplete run in OUT (or OUT.partial.nc) from its "
+                         "last output time or checkpoint; the scene must be the one it "
+                         "was started with.")] = False,
+    checkpoint_interval: Annotated[Optional[float], typer.Option(  # noqa: UP007
+        "--checkpoint-interval", min=0.001, metavar="SECONDS",
+        help="Also save the state every SECONDS of wall time between output times (for "
+             "--resume of runs with sparse output).", show_default="off")] = None,
     quiet: Annotated[bool, typer.Option(
         "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
 ) -> None:
-    """Run SCENE and write the CF-NetCDF output."""
+    """Run SCENE and write the CF-NetCDF output (appended as the run goes: a killed or
+    interrupted run keeps every output time reached, and --resume continues it)."""
+    from graflow.controller import StopRequests
+
+    with StopRequests() as stop:
+        try:
+            _run(scene, output, overwrite, quiet, resume, checkpoint_interval, stop)
+        except (typer.Exit, typer.Abort):
+            raise
+        except Exception as exc:  # noqa: BLE001 - every failure is a clear exit, never a traceback
+            raise _internal_error(exc) from None
+
+
+def _partial_output(out: Path) -> Path:
+    """Where a run writes as it goes while ``out`` holds an earlier file: next to it."""
+    candidate = out.with_name(f"{out.stem}.partial{out.suffix}")
+    k = 1
+    while candidate.exists() and not candidate.is_file():
+        candidate = out.with_name(f"{out.stem}.partial-{k}{out.suffix}")
+        k += 1
+    return candidate
+
+
+#: (time, x) variables of the output of a path, and rows of its stepper state (an upper
+#: bound for the free-space estimate)
+_SIZE_SINGLE, _SIZE_TWO_PHASE = (8, 2), (24, 8)
+
+
+def _size_estimate(scene_obj) -> int:
+    """Bytes a run needs while it ends: its working file and its final file (uncompressed,
+    an upper bound) side by side: cells × output times × (variables + state rows)."""
+    from graflow import solver
+
+    variables, rows = _SIZE_TWO_PHASE if solver.needs_two_phase(scene_obj) else _SIZE_SINGLE
+    cells = scene_obj.domain.cells + 4
+    times = len(scene_obj.numerics.output_time_array())
+    stations = len(scene_obj.gauges.stations) if scene_obj.gauges else 0
+    gauge_times = (int(scene_obj.numerics.end_time / scene_obj.gauges.interval) + 1
+                   if scene_obj.gauges else 0)
+    per_time = cells * (2 * variables + rows) * 8
+    return times * per_time + stations * gauge_times * (2 * variables + rows) * 8 + 1_000_000
+
+
+def _check_free_space(out: Path, scene_obj) -> None:
+    import shutil
+
     try:
-        _run(scene, output, overwrite, quiet)
-    except (typer.Exit, typer.Abort):
-        raise
-    except Exception as exc:  # noqa: BLE001 - every failure is a clear exit, never a traceback
-        raise _internal_error(exc) from None
+        need = _size_estimate(scene_obj)
+    except AttributeError:  # a stand-in scene without domain or numerics (tests)
+        return
+    try:
+        free = shutil.disk_usage(out.parent).free
+    except OSError:
+        return
+    if free < need:
+        raise _error(f"not enough free space for {str(out)!r}: the run needs about "
+                     f"{need / 1e6:.3g} MB (cells × output times × variables), "
+                     f"{str(out.parent)!r} has {free / 1e6:.3g} MB free", EXIT_IO)
 
 
-def _run(scene: Path, output: Path | None, overwrite: bool, quiet: bool) -> None:
+def _scene_difference(stored: str, given: str) -> str:
+    """The first field whose value differs between two scene JSON texts."""
+    def walk(a, b, path):
+        if isinstance(a, dict) and isinstance(b, dict):
+            for key in list(a) + [k for k in b if k not in a]:
+                found = walk(a.get(key), b.get(key), (*path, str(key)))
+                if found:
+                    return found
+            return None
+        if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+            for i, (x, y) in enumerate(zip(a, b)):
+                found = walk(x, y, (*path, str(i)))
+                if found:
+                    return found
+            return None
+        if a != b:
+            return f"{'.'.join(path) or 'scene'}: {json.dumps(a)[:80]} in the file, " \
+                   f"{json.dumps(b)[:80]} given"
+        return None
+
+    try:
+        return walk(json.loads(stored), json.loads(given), ()) or "the scenes differ"
+    except ValueError:
+        return "the file's scene is not readable"
+
+
+def _resume_source(out: Path, scene_obj):
+    """The working file to resume for ``out`` (``out`` itself or ``OUT.partial.nc``) and
+    its :class:`~graflow.io.netcdf.RunFileInfo`; (None, None) when there is nothing to
+    resume; exits for a file that cannot be resumed."""
+    from graflow.io.netcdf import inspect_run
+
+    infos = []
+    for path in (out, _partial_output(out)):
+        if not path.is_file():
+            continue
+        try:
+            info = inspect_run(path)
+        except OSError as exc:
+            raise _error(f"--resume: {exc}", EXIT_BAD_INPUT) from None
+        if info is None:
+            raise _error(f"--resume: {str(path)!r} is not a graflow output file",
+                         EXIT_BAD_INPUT)
+        infos.append(info)
+        if info.incomplete:
+            if info.scene_json != scene_obj.to_json():
+                raise _error(f"--resume: {str(path)!r} was written by another scene "
+                             f"({_scene_difference(info.scene_json, scene_obj.to_json())}); "
+                             "resume with the scene it was started with", EXIT_BAD_INPUT)
+            return path, info
+    if infos and infos[0].status == "completed":
+        return "complete", infos[0]
+    if infos and infos[0].status == "blew_up":
+        raise _error(f"--resume: {str(out)!r} holds a run that blew up; it cannot be resumed "
+                     "(run without --resume to start over)", EXIT_BAD_INPUT)
+    return None, None
+
+
+def _run(scene: Path, output: Path | None, overwrite: bool, quiet: bool, resume: bool = False,
+         checkpoint_interval: float | None = None, stop=None) -> None:
+    from graflow.controller import RunInterrupted, StopRequests
+
+    stop = stop if stop is not None else StopRequests()
+    out = output if output is not None else scene.with_suffix(".nc")
+    state = {"output": None, "out": out, "scene": scene}
+    try:
+        _run_steps(scene, out, overwrite, quiet, resume, checkpoint_interval, stop, state)
+    except RunInterrupted as exc:
+        with stop.ignoring():
+            raise _interrupted(exc.signum or stop.signum or 0, state) from None
+
+
+def _interrupted(signum: int, state: dict) -> typer.Exit:
+    """Close the working file as interrupted; the message says where the output is."""
+    import signal as _signal
+
+    name = _signal.Signals(signum).name if signum else "a stop request"
+    code = 128 + signum if signum else 130
+    sink = state["output"]
+    if sink is None or sink.records == 0:
+        typer.echo(f"interrupted by {name} before the first output time; nothing written",
+                   err=True)
+        return typer.Exit(code)
+    sink.close("interrupted")
+    where, out = sink.path, state["out"]
+    kept = f"; {out} is kept" if where != out else ""
+    typer.echo(f"interrupted by {name}: {where} holds {sink.records} of {sink.planned_times} "
+               f"output times (t ≤ {sink.last_time:.6g} s){kept}; continue with: graflow "
+               f"run {state['scene']} -o {out} --resume", err=True)
+    return typer.Exit(code)
+
+
+def _run_steps(scene: Path, out: Path, overwrite: bool, quiet: bool, resume: bool,
+               checkpoint_interval: float | None, stop, state: dict) -> None:
     from graflow.schemas import SceneError, load_scene
 
-    out = output if output is not None else scene.with_suffix(".nc")
     _check_output(out, scene)
     try:
         scene_obj = load_scene(scene)
@@ -162,26 +315,99 @@ def _run(scene: Path, output: Path | None, overwrite: bool, quiet: bool) -> None
         typer.echo(f"warning: {warning}", err=True)
 
     from graflow import solver
-    from graflow.io import gauge_dataset, to_dataset, write_netcdf
+    from graflow.controller import RunHooks, hooks_installed
+    from graflow.io import gauge_dataset, netcdf, to_dataset
 
+    netcdf.remove_stale_temps(out)
+    working, resumed = None, None
+    if resume:
+        working, info = _resume_source(out, scene_obj)
+        if working == "complete":
+            typer.echo(f"{out} is complete (status completed); nothing to resume")
+            return
+        if working is None:
+            typer.echo(f"note: no incomplete run in {out}; starting from t = 0", err=True)
+        elif info.times == 0:  # created, killed before its first output time
+            resume = False
+    elif out.is_file():
+        try:
+            info = netcdf.inspect_run(out)
+        except OSError:
+            info = None
+        if info is not None and info.incomplete:
+            typer.echo(f"note: {out} holds an incomplete run ({info.summary()}); --resume "
+                       "continues it; this run starts from t = 0", err=True)
+    if working is None:
+        working = out if overwrite or not out.exists() else _partial_output(out)
+    existing = out.exists() and working != out
+    _check_free_space(out, scene_obj)
+    attrs = {"graflow_warnings": "; ".join(warnings)} if warnings else {}
     try:
-        with Display(quiet) as display:
+        planned = len(scene_obj.numerics.output_time_array())
+    except AttributeError:  # a stand-in scene (tests)
+        planned = 0
+    if working.exists() and resume:
+        try:
+            resumed = netcdf.RunFile.reopen(working)
+            resume_state = resumed.resume_state()
+        except (OSError, KeyError, ValueError, IndexError) as exc:
+            if resumed is not None:
+                resumed.close()
+            raise _error(f"--resume: cannot resume {str(working)!r}: {exc}",
+                         EXIT_BAD_INPUT) from None
+        typer.echo(f"resuming {working} from t = {resume_state.time:.6g} s", err=True)
+    else:
+        resume_state = None
+    sink = netcdf.RunOutput(working, planned, stop, attrs, resumed)
+    state["output"] = sink
+    hooks = RunHooks(on_output=sink.record, on_checkpoint=sink.checkpoint,
+                     checkpoint_interval=checkpoint_interval, resume=resume_state)
+    try:
+        with Display(quiet) as display, hooks_installed(hooks):
             display.compiling([scene_obj])
             result = solver.run(scene_obj, progress=display.run_callback(scene.stem))
     except solver.UnsupportedSceneError as exc:
+        sink.discard()
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     except solver.MaxStepsExceeded as exc:
+        sink.discard()
         raise _error(f"{exc} (nothing written)", EXIT_MAX_STEPS) from None
-    failed = result.status == "failed"
-    target = _failed_output(out) if failed and out.exists() and not overwrite else out
-    ds = to_dataset(result)
-    if warnings:
-        ds.attrs["graflow_warnings"] = "; ".join(warnings)
-    try:
-        write_netcdf(target, ds, gauge_dataset(result))
     except OSError as exc:
-        raise _error(f"cannot write output {str(target)!r}: {exc.strerror or exc}",
+        with stop.deferred():
+            sink.close("failed")
+        held = (f" ({sink.path} keeps {sink.records} output times; free space, then "
+                "--resume)" if sink.records else "")
+        if not sink.records:
+            sink.discard()
+        raise _error(f"cannot write output {str(sink.path)!r}: {exc.strerror or exc}{held}",
                      EXIT_IO) from None
+    except Exception:
+        with stop.deferred():
+            sink.close("failed")
+        raise
+    with stop.deferred():
+        sink.close()
+    failed = result.status == "failed"
+    target = _failed_output(out) if failed and existing and not overwrite else out
+    ds = to_dataset(result)
+    ds.attrs.update(attrs)
+    ds.attrs[netcdf.RUN_STATUS] = "blew_up" if failed else "completed"
+    import graflow.io
+
+    try:
+        with stop.abandoning(lambda signum: _abandon_final_write(signum, sink, out, scene)):
+            graflow.io.write_netcdf(target, ds, gauge_dataset(result))
+    except OSError as exc:
+        held = ""
+        if sink.records:
+            netcdf.mark_status(sink.path, "failed")
+            held = (f" ({sink.path} keeps all {sink.records} output times: free space, then "
+                    "--resume)")
+        raise _error(f"cannot write output {str(target)!r}: {exc.strerror or exc}{held}",
+                     EXIT_IO) from None
+    with stop.ignoring():  # the final file is in place: the run has completed
+        if sink.file is not None and sink.path != target and sink.path.exists():
+            sink.path.unlink()
     if failed:
         message = result.failure.message if result.failure is not None else "run failed"
         typer.echo(f"run failed: {message}", err=True)
@@ -189,6 +415,34 @@ def _run(scene: Path, output: Path | None, overwrite: bool, quiet: bool) -> None
         typer.echo(f"wrote {target} (up to the last good state){kept}", err=True)
         raise typer.Exit(EXIT_RUN_FAILED)
     typer.echo(f"wrote {out} ({result.steps} steps, {result.wall_time:.3g} s wall time)")
+
+
+def _abandon_final_write(signum: int, sink, out: Path, scene: Path) -> bool:
+    """A signal while the final file is written: if it is not in place yet, abandon the
+    write (remove its temporary file, mark the working file interrupted: it holds every
+    output time, --resume finishes it) and end the process at once (an exception inside
+    the NetCDF library's write can hang on its lock); if it is, let the run end normally."""
+    import signal as _signal
+
+    from graflow.io import netcdf
+
+    pending = [p for p in netcdf.LIVE_TEMPS if p.exists()]
+    if not pending:
+        return False
+    for tmp in pending:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+    status = "nothing written"
+    if sink.file is not None and sink.path.exists():
+        marked = netcdf.mark_status(sink.path, "interrupted")
+        status = (f"{sink.path} holds all {sink.records} output times"
+                  + (" (status interrupted)" if marked else ""))
+    name = _signal.Signals(signum).name
+    message = (f"interrupted by {name} while writing the final file: {status}; finish with: "
+               f"graflow run {scene} -o {out} --resume\n")
+    with contextlib.suppress(OSError):
+        os.write(2, message.encode("utf-8", "replace"))
+    os._exit(128 + signum)
 
 
 @app.command()

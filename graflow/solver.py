@@ -7,7 +7,6 @@ the fluid or mixture machinery.
 
 from __future__ import annotations
 
-import time as _time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -117,77 +116,132 @@ class _Gauges:
         self.next = 0
 
 
+class _LayerStepper:
+    """The single-medium path as :func:`graflow.controller.drive` steps it: the state is
+    (h, q) with ghost cells, the gauges sample h and u."""
+
+    def __init__(self, scene, path: LayerPath, grid: Grid1D):
+        self.scene, self.path, self.grid, self.num = scene, path, grid, scene.numerics
+        layer_init = getattr(scene.initial, path.layer)
+        n_tot = grid.n + 2 * grid.ng
+        self.h = np.zeros(n_tot)
+        self.q = np.zeros(n_tot)
+        self.h[grid.interior] = layer_init.thickness.evaluate(grid.x)
+        self.q[grid.interior] = self.h[grid.interior] * layer_init.velocity.evaluate(grid.x)
+        self.work = [np.zeros(n_tot) for _ in range(12)]
+        self.bad = np.zeros(2, dtype=np.int64)
+        self.gauges = _Gauges(scene, grid)
+        self.stages = stepper.STAGES[integrator(scene)]
+
+    @property
+    def gauge_next(self) -> int:
+        return self.gauges.next
+
+    def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
+        grid, num, path, gauges, h, q = self.grid, self.num, self.path, self.gauges, self.h, self.q
+        t, k, code, gauges.next = stepper.advance(
+            h, q, *self.work, grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c,
+            grid.wall_offset_left, grid.wall_offset_right, grid.r_e, grid.inv_r_c,
+            grid.hoop, grid.u_wall, grid.left, grid.right, grid.dx, num.limiter_theta,
+            num.courant, num.h_min, num.gravity, path.law, *path.params,
+            path.static_faces, self.stages, num.max_step_halvings, t, t_end, max_steps,
+            gauges.idx, gauges.wgt, gauges.times, gauges.next, gauges.h, gauges.u,
+            *gauges.scratch, self.bad)
+        return t, k, code
+
+    def state(self) -> np.ndarray:
+        return np.stack((self.h, self.q))
+
+    def load(self, state: np.ndarray) -> None:
+        self.h[:] = state[0]
+        self.q[:] = state[1]
+
+    def gauge_state(self) -> np.ndarray:
+        return np.stack((self.gauges.h, self.gauges.u))
+
+    def load_gauges(self, raw: np.ndarray, count: int) -> None:
+        self.gauges.h[:] = raw[0]
+        self.gauges.u[:] = raw[1]
+        self.gauges.next = int(count)
+
+    def diagnose(self, code: int, t: float) -> FailureDiagnostic:
+        return _diagnose(code, self.bad, self.work, self.grid, self.path, t)
+
+    def result(self, times, states, steps: int, wall_time: float,
+               failure: FailureDiagnostic | None, gauges: bool = True) -> RunResult:
+        """The RunResult of the output times ``times`` (full states ``states``)."""
+        grid, path = self.grid, self.path
+        snapshots = [(t, s[0], s[1]) for t, s in zip(times, states)]
+        fields = _layer_fields(path, grid, self.num.h_min, snapshots)
+        g = self.gauges if gauges else _NO_GAUGES
+        return RunResult(
+            scene=self.scene, x=grid.x.copy(),
+            bed_inclination=grid.zeta_c[grid.interior].copy(),
+            bed_curvature=grid.kappa_c[grid.interior].copy(),
+            bed_horizontal_position=grid.bed_horizontal_position,
+            bed_elevation=grid.bed_elevation,
+            times=np.array(times, dtype=float), fields=fields,
+            gauge_names=g.names, gauge_x=g.x,
+            gauge_times=g.times[: g.next] if failure else g.times,
+            gauge_fields=_gauge_fields(path, g, failure is not None),
+            paths=(path.name,), steps=steps, wall_time=wall_time,
+            status="failed" if failure else "completed", failure=failure)
+
+
+class _NoGauges:
+    names: list = []
+    x = np.zeros(0)
+    times = np.zeros(0)
+    next = 0
+
+
+_NO_GAUGES = _NoGauges()
+
+
 def run(scene, progress: ProgressCallback | None = None,
-        progress_interval: float = 0.25) -> RunResult:
+        progress_interval: float = 0.25, *, hooks=None) -> RunResult:
     """Run ``scene`` to its end time (or to a blow-up) and return the raw arrays.
 
     A scene with one medium takes its single-medium path; a mixture, or grains and fluid
-    together, take the two-phase path (:mod:`graflow.two_phase`)."""
+    together, take the two-phase path (:mod:`graflow.two_phase`).  ``hooks`` (a
+    :class:`graflow.controller.RunHooks`) receives every output time as it is reached,
+    resumes from a saved state and stops on request (:func:`graflow.controller.drive`)."""
+    return run_with(scene, progress, progress_interval, hooks=hooks)[0]
+
+
+def stepper_for(scene):
+    """The path object :func:`graflow.controller.drive` steps for ``scene``, and its
+    kernels' success code."""
     if needs_two_phase(scene):
-        from graflow.two_phase import run_two_phase
+        from graflow.two_phase import TwoPhaseStepper
 
-        return run_two_phase(scene, progress, progress_interval)
-    wall0 = _time.perf_counter()
-    path = select_path(scene)
-    grid = Grid1D.from_scene(scene)
-    num = scene.numerics
-    layer_init = getattr(scene.initial, path.layer)
-    n_tot = grid.n + 2 * grid.ng
-    h = np.zeros(n_tot)
-    q = np.zeros(n_tot)
-    h[grid.interior] = layer_init.thickness.evaluate(grid.x)
-    q[grid.interior] = h[grid.interior] * layer_init.velocity.evaluate(grid.x)
-    work = [np.zeros(n_tot) for _ in range(12)]
-    bad = np.zeros(2, dtype=np.int64)
-    gauges = _Gauges(scene, grid)
+        return TwoPhaseStepper(scene), stepper.OK
+    return _LayerStepper(scene, select_path(scene), Grid1D.from_scene(scene)), stepper.OK
 
-    out_times = num.output_time_array()
-    snapshots = [(0.0, h.copy(), q.copy())]
-    t, steps, code = 0.0, 0, stepper.OK
-    chunk, last_report = 64, wall0
-    for t_out in out_times[1:]:
-        while t < t_out and code == stepper.OK and steps < num.max_steps:
-            c0 = _time.perf_counter()
-            t, k, code, gauges.next = stepper.advance(
-                h, q, *work, grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c,
-                grid.wall_offset_left, grid.wall_offset_right, grid.r_e, grid.inv_r_c,
-                grid.hoop, grid.u_wall, grid.left, grid.right, grid.dx, num.limiter_theta,
-                num.courant, num.h_min, num.gravity, path.law, *path.params,
-                path.static_faces, stepper.STAGES[integrator(scene)],
-                num.max_step_halvings, t, float(t_out), min(chunk, num.max_steps - steps),
-                gauges.idx, gauges.wgt, gauges.times, gauges.next, gauges.h, gauges.u,
-                *gauges.scratch, bad)
-            steps += k
-            elapsed = _time.perf_counter() - c0
-            if k > 0 and elapsed < 0.5 * progress_interval:
-                chunk = min(chunk * 2, 1 << 22)
-            if progress is not None and _time.perf_counter() - last_report >= progress_interval:
-                progress(t, num.end_time, steps)
-                last_report = _time.perf_counter()
-        if code != stepper.OK or t < t_out:
-            break
-        snapshots.append((float(t_out), h.copy(), q.copy()))
+
+def run_with(scene, progress: ProgressCallback | None = None,
+             progress_interval: float = 0.25, *, hooks=None):
+    """:func:`run`, also returning the stepper (its ``result`` builds the RunResult of any
+    list of states: the per-output-time records of an incremental writer)."""
+    from graflow.controller import drive
+
+    path, ok = stepper_for(scene)
+    end = drive(path, scene.numerics, ok, progress, progress_interval, hooks)
+    return finish_run(path, end, scene.numerics, ok), path
+
+
+def finish_run(path, end, num, ok: int) -> RunResult:
+    """The RunResult of a finished loop (:class:`graflow.controller.LoopEnd`): a blown-up
+    run keeps its last good state; a run short of its end time used up max_steps."""
     failure = None
-    if code != stepper.OK:
-        failure = _diagnose(code, bad, work, grid, path, t)
-        if t > snapshots[-1][0]:  # h, q hold the last good state, at time t
-            snapshots.append((float(t), h.copy(), q.copy()))
-    elif t < num.end_time:
-        raise max_steps_error(num, t)
-    if progress is not None:
-        progress(t, num.end_time, steps)
-    fields = _layer_fields(path, grid, num.h_min, snapshots)
-    return RunResult(
-        scene=scene, x=grid.x.copy(), bed_inclination=grid.zeta_c[grid.interior].copy(),
-        bed_curvature=grid.kappa_c[grid.interior].copy(),
-        bed_horizontal_position=grid.bed_horizontal_position,
-        bed_elevation=grid.bed_elevation,
-        times=np.array([s[0] for s in snapshots]), fields=fields,
-        gauge_names=gauges.names, gauge_x=gauges.x,
-        gauge_times=gauges.times[: gauges.next] if failure else gauges.times,
-        gauge_fields=_gauge_fields(path, gauges, failure is not None),
-        paths=(path.name,), steps=steps, wall_time=_time.perf_counter() - wall0,
-        status="failed" if failure else "completed", failure=failure)
+    times, states = end.times, end.states
+    if end.code != ok:
+        failure = path.diagnose(end.code, end.t)
+        if end.t > times[-1]:  # the state holds the last good state, at time t
+            times, states = [*times, float(end.t)], [*states, path.state()]
+    elif end.t < num.end_time:
+        raise max_steps_error(num, end.t)
+    return path.result(times, states, end.steps, end.wall_time, failure)
 
 
 def _layer_fields(path: LayerPath, grid: Grid1D, h_min: float, snapshots) -> dict:

@@ -7,8 +7,6 @@ The validated scene is flattened here, once, into the parameter vector laid out 
 
 from __future__ import annotations
 
-import time as _time
-
 import numpy as np
 
 from graflow.grid import Grid1D
@@ -103,82 +101,103 @@ def stack_fields(U: np.ndarray, h_min: float, phi_g: float) -> dict[str, np.ndar
     }
 
 
-def run_two_phase(scene, progress=None, progress_interval: float = 0.25) -> RunResult:
-    """Run a two-phase scene (see :func:`graflow.solver.run`)."""
-    from graflow.solver import _Gauges, integrator
+class TwoPhaseStepper:
+    """The two-phase path as :func:`graflow.controller.drive` steps it: the state is the
+    8-row stack with ghost cells, the gauges sample all 8 rows."""
 
-    wall0 = _time.perf_counter()
-    grid = Grid1D.from_scene(scene)
-    num = scene.numerics
-    p = parameters(scene)
-    U = initial_state(scene, grid)
-    w = ms.work_arrays(U.shape[1])
-    # edge weights, 1/r at cells, hoop weight, bed velocity (graflow.grid)
-    geo = np.zeros((4, U.shape[1] + 1))
-    geo[0], geo[1, :-1], geo[2, :-1], geo[3, :-1] = (grid.r_e, grid.inv_r_c, grid.hoop,
-                                                     grid.u_wall)
-    bad = np.zeros(3, dtype=np.int64)
-    gauges = _Gauges(scene, grid)
-    g_out = np.zeros((ms.ROWS, len(gauges.names), len(gauges.times)))
-    gs0, gs1 = (np.zeros((ms.ROWS, len(gauges.names))) for _ in range(2))
-    snapshots = [(0.0, U[:, grid.interior].copy())]
-    t, steps, code = 0.0, 0, ms.OK
-    chunk, last = 64, wall0
-    for t_out in num.output_time_array()[1:]:
-        while t < t_out and code == ms.OK and steps < num.max_steps:
-            c0 = _time.perf_counter()
-            t, k, code, gauges.next = ms.advance_stack(
-                U, w["U1"], w["U2"], w["UL"], w["UR"], w["H"], w["R"], w["speed"], w["sc"],
-                w["kf"], w["e"], grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, geo,
-                grid.wall_offset_left, grid.wall_offset_right, grid.left, grid.right,
-                grid.dx, num.limiter_theta, num.courant, p, stepper.STAGES[integrator(scene)],
-                num.max_step_halvings, t, float(t_out),
-                min(chunk, num.max_steps - steps), gauges.idx, gauges.wgt, gauges.times,
-                gauges.next, g_out, gs0, gs1, bad)
-            steps += k
-            if k > 0 and _time.perf_counter() - c0 < 0.5 * progress_interval:
-                chunk = min(chunk * 2, 1 << 22)
-            if progress is not None and _time.perf_counter() - last >= progress_interval:
-                progress(t, num.end_time, steps)
-                last = _time.perf_counter()
-        if code != ms.OK or t < t_out:
-            break
-        snapshots.append((float(t_out), U[:, grid.interior].copy()))
-    failure = None
-    if code != ms.OK:
-        cell, stage, row = (int(v) for v in bad)
-        buf = w["U1"] if stage == 1 else w["U2"]
-        failure = FailureDiagnostic(time=float(t), cell=cell, x=float(grid.x[cell]),
-                                    variable=ROW_NAMES[row],
-                                    value=float(buf[row, cell + grid.ng]),
-                                    last_good_time=float(t))
-        if t > snapshots[-1][0]:
-            snapshots.append((float(t), U[:, grid.interior].copy()))
-    elif t < num.end_time:
-        from graflow.solver import max_steps_error
+    def __init__(self, scene):
+        from graflow.solver import _Gauges, integrator
 
-        raise max_steps_error(num, t)
-    if progress is not None:
-        progress(t, num.end_time, steps)
-    states = np.array([s[1] for s in snapshots])
-    phi_g = p[MP.PHI_G]
-    fields = stack_fields(states, num.h_min, phi_g)
-    fields.update(_diagnostic_fields(states, grid, p))
-    g_fields = {}
-    if gauges.names:
-        k = gauges.next if failure else len(gauges.times)
-        series = np.moveaxis(g_out[:, :, :k], 2, 0)  # (time, 8, station): stations as cells
-        g_fields = {name: np.ascontiguousarray(v.T)  # (station, time)
-                    for name, v in stack_fields(series, num.h_min, phi_g).items()}
-    return RunResult(
-        scene=scene, x=grid.x.copy(), bed_inclination=grid.zeta_c[grid.interior].copy(),
-        bed_curvature=grid.kappa_c[grid.interior].copy(),
-        bed_horizontal_position=grid.bed_horizontal_position, bed_elevation=grid.bed_elevation,
-        times=np.array([s[0] for s in snapshots]), fields=fields, gauge_names=gauges.names,
-        gauge_x=gauges.x, gauge_times=gauges.times[: gauges.next] if failure else gauges.times,
-        gauge_fields=g_fields, paths=("two_phase",), steps=steps,
-        wall_time=_time.perf_counter() - wall0,
-        status="failed" if failure else "completed", failure=failure)
+        self.scene, self.num = scene, scene.numerics
+        self.grid = grid = Grid1D.from_scene(scene)
+        self.p = parameters(scene)
+        self.U = initial_state(scene, grid)
+        self.w = ms.work_arrays(self.U.shape[1])
+        # edge weights, 1/r at cells, hoop weight, bed velocity (graflow.grid)
+        geo = np.zeros((4, self.U.shape[1] + 1))
+        geo[0], geo[1, :-1], geo[2, :-1], geo[3, :-1] = (grid.r_e, grid.inv_r_c, grid.hoop,
+                                                         grid.u_wall)
+        self.geo = geo
+        self.bad = np.zeros(3, dtype=np.int64)
+        self.gauges = _Gauges(scene, grid)
+        self.g_out = np.zeros((ms.ROWS, len(self.gauges.names), len(self.gauges.times)))
+        self.gs0, self.gs1 = (np.zeros((ms.ROWS, len(self.gauges.names))) for _ in range(2))
+        self.stages = stepper.STAGES[integrator(scene)]
+
+    @property
+    def gauge_next(self) -> int:
+        return self.gauges.next
+
+    def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
+        grid, num, w, gauges = self.grid, self.num, self.w, self.gauges
+        t, k, code, gauges.next = ms.advance_stack(
+            self.U, w["U1"], w["U2"], w["UL"], w["UR"], w["H"], w["R"], w["speed"], w["sc"],
+            w["kf"], w["e"], grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, self.geo,
+            grid.wall_offset_left, grid.wall_offset_right, grid.left, grid.right,
+            grid.dx, num.limiter_theta, num.courant, self.p, self.stages,
+            num.max_step_halvings, t, t_end, max_steps, gauges.idx, gauges.wgt, gauges.times,
+            gauges.next, self.g_out, self.gs0, self.gs1, self.bad)
+        return t, k, code
+
+    def state(self) -> np.ndarray:
+        return self.U.copy()
+
+    def load(self, state: np.ndarray) -> None:
+        self.U[:] = state
+
+    def gauge_state(self) -> np.ndarray:
+        return self.g_out
+
+    def load_gauges(self, raw: np.ndarray, count: int) -> None:
+        self.g_out[:] = raw
+        self.gauges.next = int(count)
+
+    def diagnose(self, code: int, t: float) -> FailureDiagnostic:
+        cell, stage, row = (int(v) for v in self.bad)
+        buf = self.w["U1"] if stage == 1 else self.w["U2"]
+        return FailureDiagnostic(time=float(t), cell=cell, x=float(self.grid.x[cell]),
+                                 variable=ROW_NAMES[row],
+                                 value=float(buf[row, cell + self.grid.ng]),
+                                 last_good_time=float(t))
+
+    def result(self, times, states, steps: int, wall_time: float,
+               failure: FailureDiagnostic | None, gauges: bool = True) -> RunResult:
+        """The RunResult of the output times ``times`` (full states ``states``)."""
+        grid, num, p = self.grid, self.num, self.p
+        interior = np.array([s[:, grid.interior] for s in states])
+        phi_g = p[MP.PHI_G]
+        fields = stack_fields(interior, num.h_min, phi_g)
+        fields.update(_diagnostic_fields(interior, grid, p))
+        g = self.gauges
+        g_fields = {}
+        if gauges and g.names:
+            k = g.next if failure else len(g.times)
+            series = np.moveaxis(self.g_out[:, :, :k], 2, 0)  # (time, 8, station): stations as cells
+            g_fields = {name: np.ascontiguousarray(v.T)  # (station, time)
+                        for name, v in stack_fields(series, num.h_min, phi_g).items()}
+        names = g.names if gauges else []
+        return RunResult(
+            scene=self.scene, x=grid.x.copy(),
+            bed_inclination=grid.zeta_c[grid.interior].copy(),
+            bed_curvature=grid.kappa_c[grid.interior].copy(),
+            bed_horizontal_position=grid.bed_horizontal_position,
+            bed_elevation=grid.bed_elevation, times=np.array(times, dtype=float),
+            fields=fields, gauge_names=names, gauge_x=g.x if gauges else np.zeros(0),
+            gauge_times=(g.times[: g.next] if failure else g.times) if gauges else np.zeros(0),
+            gauge_fields=g_fields, paths=("two_phase",), steps=steps, wall_time=wall_time,
+            status="failed" if failure else "completed", failure=failure)
+
+
+def run_two_phase(scene, progress=None, progress_interval: float = 0.25, *,
+                  hooks=None) -> RunResult:
+    """Run a scene through the two-phase path (see :func:`graflow.solver.run`); a
+    single-medium scene too (the degeneracy tests compare the two paths)."""
+    from graflow.controller import drive
+    from graflow.solver import finish_run
+
+    path = TwoPhaseStepper(scene)
+    end = drive(path, scene.numerics, ms.OK, progress, progress_interval, hooks)
+    return finish_run(path, end, scene.numerics, ms.OK)
 
 
 def _diagnostic_fields(states: np.ndarray, grid: Grid1D, p: np.ndarray) -> dict:
