@@ -140,8 +140,10 @@ def conditions(path: Path | None = None) -> dict[str, Condition]:
     return out
 
 
+@lru_cache(maxsize=128)
 def load_record(code: str, data_dir: Path | None = None):
-    """{"fluid": FrontRecord, "grain": FrontRecord} of a run, or None without its file."""
+    """{"fluid": FrontRecord, "grain": FrontRecord} of a run, or None without its file
+    (read once per process; the records' arrays are read-only)."""
     from graflow.comparison.fronts import load_runout
 
     path = conditions()[code].record(data_dir)
@@ -654,8 +656,8 @@ def _sections(case: Webb2024, entry, rows, out_dir: Path) -> list[str]:
                 continue
             found = True
             if v.get("status") != "ok":
-                lines.append(f"| {run} | {c.n:.3g} | {key[1]} | {fluid} | {phase} | — | — | — "
-                             f"| — | — | — | — | — | — | — | {v.get('reason', '')} |")
+                lines.append(f"| {run} | {c.n:.3g} | {key[1]} | {fluid} | {phase} | — | — | "
+                             f"— | — | — | — | — | — | — | — | {v.get('reason', '')} |")
                 continue
             cam = ["—" if x is None else f"{x * 100:.3g}" for x in v["rms_camera"]] + ["—"]
             lines.append(

@@ -79,7 +79,9 @@ def load_runout(path: str | Path, fps: float = 240.0) -> dict[str, FrontRecord]:
     table = np.atleast_2d(table)
     if table.shape[1] < 5:
         raise ValueError(f"{path}: expected at least 5 columns, got {table.shape[1]}")
+    table.setflags(write=False)  # the records' arrays are views of it: read-only
     t = table[:, 0] / fps
+    t.setflags(write=False)
     cams = [table[:, k:k + 4] for k in range(1, table.shape[1], 4) if k + 4 <= table.shape[1]]
     return {"fluid": FrontRecord("fluid", t, tuple(c[:, 0] for c in cams)),
             "grain": FrontRecord("grain", t, tuple(c[:, 2] for c in cams))}

@@ -44,7 +44,7 @@ EXPECTED = {
     # Webb et al. (2024), real measurements, scored over the whole record against both
     # cameras (docs/cases.md): the pure water is within a quarter of its travel (RMS 2.4 cm
     # of 15.7 cm at 200 cells); with beads the model's fronts run too far (fluid RMS 0.46
-    # and 0.91 of the travel for 8 and 4 mm, grains 0.25 and 0.49): reported, not hidden;
+    # and 0.91 of the travel for 8 and 4 mm, grains 0.25 and 0.48): reported, not hidden;
     # the fluid front leads the grains at 99 % of the frames, as measured
     "20210816_00g_010w_050_050_001_fronts_match": True,
     "20210816_04g_010w_050_050_001_fronts_match": False,
