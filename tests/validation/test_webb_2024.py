@@ -161,3 +161,21 @@ def test_campaign_report_plots_and_scores_agree_with_the_netcdf_files(tmp_path):
     # ∫ h 2πr dr: round-off (model volume conserved to 1e-12, tests/verification)
     assert len(vol) == 5 and max(abs(r["value"]) for r in vol) < 1e-12
     assert np.isfinite([r["value"] for r in vol]).all()
+
+
+def test_cli_run_selection_reaches_the_case(tmp_path):
+    from graflow import campaign
+    from graflow.cli import app
+
+    built = campaign.build_cases(["webb-2024"], 50, {"gravity_levels": (28.0,),
+                                                     "bead_sizes": (8,), "fluids": ("k",)})
+    assert list(built[0].scenes) == ["20211125_08g_010k_050_050_030",
+                                     "20211126_08g_020k_050_050_030"]
+    runner = CliRunner()
+    bad = runner.invoke(app, ["experiment", "webb-2024", "--runs", "20990101_08g_x", "-q",
+                              "--out", str(tmp_path / "x")])
+    assert bad.exit_code == 2 and "unknown Webb et al. test code" in bad.output
+    other = runner.invoke(app, ["experiment", "he-2022-dry", "--fluid", "w", "-q",
+                                "--out", str(tmp_path / "y")])
+    assert other.exit_code == 2 and "no run selection" in other.output
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
