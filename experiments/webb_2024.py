@@ -360,6 +360,20 @@ class Webb2024(ExperimentCase):
                 out[code] = float(max(rms))
         return out
 
+    def measurement_uncertainties(self, results):
+        """Run → the measurement uncertainty of its fronts [m]: the larger RMS camera spread
+        of its two phases (for the report's resolution and sensitivity tolerances)."""
+        out = {}
+        for code, ds in results.items():
+            s = self.scores(code, ds)
+            if s is None:
+                continue
+            unc = [p["uncertainty_rms"] for p in (s["fluid"], s["grain"])
+                   if p and p["status"] == "ok" and np.isfinite(p["uncertainty_rms"])]
+            if unc:
+                out[code] = float(max(unc))
+        return out
+
     def signatures(self, results):
         out = []
         for code in self.selected():
