@@ -313,8 +313,37 @@ _INTRO = """\
   and, for a failed run, `graflow_failure`.
 
 Times are elapsed simulated seconds; CF requires a reference epoch, so the units are
-`s since 1970-01-01 00:00:00` with a nominal epoch. Open with
-`xarray.open_dataset(path, decode_times=False)` or `graflow.io.open_run(path)`.
+`s since 1970-01-01 00:00:00` with a nominal epoch (`calendar = "standard"`,
+`units_metadata = "leap_seconds: none"`). Open with
+`xarray.open_dataset(path, decode_times=False)` or `graflow.io.open_run(path)`: `time` is
+then float seconds since the release, `.sel(time=0.5)` works and the dataset equals
+`graflow.simulate`'s. A default `xarray.open_dataset(path)` decodes `time` to dates in
+1970.
+
+No encoding of `time` gives both float seconds with a default `xarray.open_dataset` and no
+error from the IOOS compliance checker (cf:1.11), as long as the dimension is called `time`
+(checked with compliance-checker 6.1.0 and xarray 2026.9, on a file of a `time` coordinate
+and one (`time`, `x`) field):
+
+| `time` attributes | default `xr.open_dataset` | checker errors |
+|---|---|---|
+| `units = "s since 1970-01-01 00:00:00"`, `calendar = "standard"` (written) | datetime64 in 1970, `.sel(time=0.5)` KeyError | 0 |
+| the same, `calendar = "none"` | ValueError: unable to decode time units | 0 |
+| `units = "s"`, `standard_name = "time"` | float64, `.sel(time=0.5)` works | 2: §3.1 "time must be in a valid units format <unit> since <epoch>", §4.4 "time does not have correct time units" |
+| `units = "s"` or `"seconds"`, `axis = "T"`, no `standard_name` | float64 | 2: §4.4 (an `axis = "T"` variable is a time coordinate) and §5.1 |
+| `units = "s"`, neither `axis` nor `standard_name` | float64 | 1: §5.1 "Coordinate variable 'time' should have standard_name='time'" |
+| `units = "s @ 1970-01-01 00:00:00"` (or `from`, `after`, `ref`: UDUNITS synonyms of `since`) | float64 | 2 (§3.1, §4.4; its calendar check raises "no 'since' in unit_string") |
+| xarray's timedelta encoding (`units = "milliseconds"`, `dtype = "timedelta64[ns]"`, `standard_name = "time"`) | timedelta64, `.sel(time=0.5)` KeyError | 2 (§3.1, §4.4, as for `"s"`) |
+
+The rules behind it: xarray decodes every variable whose `units` contain `since` to dates
+(`xarray.coding.times.CFDatetimeCoder.decode`, with no per-variable way out) and timedeltas
+only with a `dtype` attribute; the checker requires a dimension named `time` to have a
+coordinate variable with `standard_name = "time"` (`check_spatiotemporal_dims_have_
+coordinate_vars`, §5.1, keyed on the dimension's name), and a `standard_name = "time"`
+variable to have units convertible to `seconds since 1970-01-01` (`_check_valid_standard_
+units`, §3.1). Only renaming the dimension (e.g. to `t`, units `s`) would satisfy both, and
+it would change `.sel(time=…)` and every reader of `ds["time"]`, so the file keeps its
+epoch.
 
 The upward bed normal is (sin ζ, cos ζ), so a surface at height H above the bed lies at
 (X + H sin ζ, Z + H cos ζ) in the horizontal/vertical frame.
