@@ -120,23 +120,31 @@ def test_scheduler_option_gives_the_same_dataset(tmp_path):
 
 DRIVER = """
 import sys, time
+from pathlib import Path
 sys.path.insert(0, {campaign_tests!r})
 from conftest import DUMMY, registered
 import graflow.solver as solver
 from graflow.cli import app
 
 real = solver.run
+counter = None
 
 def counted(scene, progress=None, **kw):
-    with open({counter!r}, "a") as fh:
+    with open(counter, "a") as fh:
         fh.write(scene.title + "\\n")
     time.sleep({delay})
     return real(scene, progress=progress, **kw)
 
 solver.run = counted
 with registered():
-    app(["experiment", DUMMY, "--out", sys.argv[1], "--cells", "20", "--data-dir",
-         {data!r}, "-q"], standalone_mode=True)
+    for out in sys.argv[1:]:  # campaigns one after the other in this process
+        counter = Path(out).with_suffix(".runs.txt")
+        try:
+            app(["experiment", DUMMY, "--out", out, "--cells", "20", "--data-dir",
+                 {data!r}, "-q"])
+        except SystemExit as exc:
+            if exc.code:
+                raise
 """
 
 
@@ -144,37 +152,33 @@ def test_experiment_resumes_after_the_driver_is_killed(tmp_path):
     data = tmp_path / "data"
     data.mkdir()
 
-    def driver(delay: float, counter: Path) -> Path:
+    def driver(delay: float) -> Path:
         return write_text(tmp_path / f"driver_{delay}.py", DRIVER.format(
-            campaign_tests=str(REPO / "tests" / "campaign"), counter=str(counter),
-            delay=delay, data=str(data)))
+            campaign_tests=str(REPO / "tests" / "campaign"), delay=delay, data=str(data)))
 
-    counter = tmp_path / "runs.txt"
     out = tmp_path / "campaign"
-    slow = driver(0.5, counter)
-    proc = subprocess.Popen([sys.executable, str(slow), str(out)], start_new_session=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    counter = out.with_suffix(".runs.txt")
+    proc = subprocess.Popen([sys.executable, str(driver(0.5)), str(out)],
+                            start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
     store = Store(out / "store")
     _kill_when(proc, lambda: len(store.keys()) >= 1)
     done = len(store.keys())
     started = len(counter.read_text().splitlines())
     assert 1 <= done < 4 and not (out / "report.md").exists()
 
-    fast = driver(0.0, counter)
-    res = subprocess.run([sys.executable, str(fast), str(out)], capture_output=True,
-                         text=True, timeout=300)
+    # the interrupted campaign again, then an uninterrupted one, in one process
+    reference = tmp_path / "uninterrupted"
+    res = subprocess.run([sys.executable, str(driver(0.0)), str(out), str(reference)],
+                         capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     ran = len(counter.read_text().splitlines()) - started
     assert ran == 4 - done  # 2 runs + 2 resolution checks in all, the finished not redone
+    assert len(reference.with_suffix(".runs.txt").read_text().splitlines()) == 4
     import json
 
     prov = json.loads((out / "provenance.json").read_text())
     assert prov["store"]["reused"] == done and prov["store"]["ran"] == 4 - done
-
-    reference = tmp_path / "uninterrupted"
-    res = subprocess.run([sys.executable, str(fast), str(reference)], capture_output=True,
-                         text=True, timeout=300)
-    assert res.returncode == 0, res.stderr
     for run in ("deep", "shallow"):
         a, b = (xr.open_dataset(d / "runs" / "dummy-dam-break" / f"{run}.nc",
                                 decode_times=False).load() for d in (out, reference))
