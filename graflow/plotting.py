@@ -11,9 +11,9 @@ normal to the bed, as in the model paper's figures (the factor, :func:`magnifica
 stated on the vertical axis label; 1 when the flow is visible at true scale), over a second
 panel in the bed frame: each layer's top above the bed at true scale against x along the
 bed.  Colours: the bed mid grey (thick line), the saturated mixture black, the pure
-grains red, the pure fluid blue; every panel and every animation frame has a legend.  Axis labels follow the
-geometry: x is the radius r in an axisymmetric run.  :func:`regime_map_figure` draws
-``flow_regime`` (x against time, one colour per regime).
+grains red, the pure fluid blue; every panel and every animation frame has a legend.
+Axis labels follow the geometry: x is the radius r in an axisymmetric run.
+:func:`regime_map_figure` draws ``flow_regime`` (x against time, one colour per regime).
 """
 
 from __future__ import annotations

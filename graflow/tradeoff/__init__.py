@@ -20,8 +20,9 @@ fastest, its spread the slowest minus the fastest, its noise the second fastest 
 fastest (how well the fastest is known; one slow outlier of a shared machine does not make
 it).  Two settings are ranked by speed only when their wall times differ by more than the
 noise (:func:`graflow.tradeoff.pareto.timing_noise`: the larger noise of the two, at least
-:data:`~graflow.tradeoff.pareto.NOISE_FLOOR` of the faster time); settings that meet the target error within the noise of the cheapest are
-reported as tied, not ranked, and the most accurate of them is recommended.
+:data:`~graflow.tradeoff.pareto.NOISE_FLOOR` of the faster time); settings that meet the
+target error within the noise of the cheapest are reported as tied, not ranked, and the most
+accurate of them is recommended.
 """
 
 from __future__ import annotations

@@ -125,6 +125,6 @@ def test_report_tables_mark_each_row_and_write_missing_values_as_missing():
     assert "| r | 0.325 m (3.25 cells) | 0.100 | ✘ |" in text
     assert "| choice | r | 0.0 m (0 cells) | choice: front moves 0.0 m (0 cells)" in text
     assert "| 0.100 | ✔ |" in text
-    assert "| unused | r | — | unused: leaves this run's scene unchanged (not run) | — | — |" \
-        in text
+    assert ("| unused | r | — | unused: leaves this run's scene unchanged (not run) "
+            "| — | — |") in text
     assert "5% of the run's run-out" in text and "measurement uncertainty" in text
