@@ -44,8 +44,8 @@ BED_COLOUR = "0.55"  # mid grey: apart from the black mixture, the red grains, t
 BED_FILL = "0.9"
 #: magnification factors of the thickness, the largest that keeps the flow within
 #: :data:`MAGNIFIED_SHARE` of the bed's relief is taken
-MAGNIFICATIONS = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000)
-MAGNIFIED_SHARE = 0.25
+MAGNIFICATIONS = (1, 2, 3, 4, 5, 10, 20, 50, 100, 200, 500, 1000)
+MAGNIFIED_SHARE = 0.5
 _EPS = 1e-9  # thinner layers are drawn without an outline
 
 

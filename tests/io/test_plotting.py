@@ -9,7 +9,8 @@ from matplotlib.colors import to_rgb
 from PIL import Image
 
 from graflow.io import to_dataset
-from graflow.plotting import (BED_COLOUR, LAYER_COLOURS, MAX_SNAPSHOTS, REGIME_COLOURS,
+from graflow.plotting import (BED_COLOUR, LAYER_COLOURS, MAGNIFIED_SHARE, MAX_SNAPSHOTS,
+                              REGIME_COLOURS,
                               animate, animation_figure, magnification, overview_figure,
                               plot_profiles, plot_regime_map, profile_figure,
                               regime_map_figure)
@@ -119,17 +120,21 @@ def test_profile_figure_magnifies_a_thin_flow_and_says_so():
     ds = to_dataset(_steep())
     relief = float(np.ptp(ds["bed_elevation"].values))
     factor = magnification(ds)
-    assert factor == 5 and factor * 0.05 <= 0.25 * relief < 10 * 0.05
+    # the largest listed factor that keeps the flow within half the relief (1.53 m)
+    assert MAGNIFIED_SHARE == 0.5 and relief == pytest.approx(1.53, abs=0.01)
+    assert factor == 10 and 10 * 0.05 <= 0.5 * relief < 20 * 0.05
     fig = profile_figure(ds, 1)
     main, bed_frame = fig.axes
-    assert main.get_ylabel() == "elevation Z [m], flow thickness ×5"
+    assert main.get_ylabel() == "elevation Z [m], flow thickness ×10"
     assert main.get_xlabel() == "horizontal position X [m]"
     assert _labels(main) == ["bed", "top of the pure grains"]
-    # the drawn top lies 5 × 5 cm above the bed along its normal
+    # the drawn top lies 10 × 5 cm above the bed along its normal
     line = next(ln for ln in main.get_lines() if ln.get_label() == "top of the pure grains")
     zeta = ds["bed_inclination"].values
     np.testing.assert_allclose(line.get_ydata(),
-                               ds["bed_elevation"].values + 5 * 0.05 * np.cos(zeta))
+                               ds["bed_elevation"].values + 10 * 0.05 * np.cos(zeta))
+    np.testing.assert_allclose(line.get_xdata(),
+                               ds["bed_horizontal_position"].values + 0.5 * np.sin(zeta))
     # the bed-frame panel: true scale, x along the bed, its own legend
     assert bed_frame.get_xlabel() == "distance along the bed x [m]"
     assert bed_frame.get_ylabel() == "height above the bed [m]"
@@ -139,7 +144,7 @@ def test_profile_figure_magnifies_a_thin_flow_and_says_so():
 
 
 def test_a_flow_visible_at_true_scale_is_not_magnified():
-    ds = to_dataset(_steep(depth=0.6))
+    ds = to_dataset(_steep(depth=0.9))
     assert magnification(ds) == 1
     assert profile_figure(ds, 0).axes[0].get_ylabel() == "elevation Z [m]"
 
