@@ -186,11 +186,29 @@ class Scene(SchemaModel):
 
     @classmethod
     def from_json(cls, text: str | bytes) -> Scene:
-        """Parse a scene from JSON text; raises :class:`~graflow.schemas.loading.SceneError`."""
+        """Parse a scene from JSON text; raises :class:`~graflow.schemas.loading.SceneError`
+        (also for a duplicate key, or text larger or nested deeper than a scene file may be,
+        as :func:`~graflow.schemas.loading.load_scene`)."""
+        import json
+
         from pydantic import ValidationError
 
-        from graflow.schemas.loading import SceneError  # local import: loading imports this module
+        # local import: loading imports this module
+        from graflow.schemas import loading
+        from graflow.schemas.loading import SceneError
 
+        raw = text.decode("utf-8", "replace") if isinstance(text, bytes) else text
+        try:
+            if len(raw) > loading.MAX_FILE_BYTES:
+                raise loading._InputError(f"{len(raw)} characters; scenes are at most "
+                                          f"{loading.MAX_FILE_BYTES} bytes")
+            if loading._bracket_depth(raw, toml=False) > loading.MAX_DEPTH:
+                raise loading._InputError(f"nested deeper than {loading.MAX_DEPTH} levels")
+            json.loads(raw, object_pairs_hook=loading._no_duplicates)
+        except loading._InputError as exc:
+            raise SceneError([f"scene JSON refused: {exc}"]) from None
+        except ValueError:  # not JSON: pydantic's message below names the place
+            pass
         try:
             return cls.model_validate_json(text)
         except ValidationError as exc:
