@@ -14,7 +14,14 @@ Exit codes of ``graflow run`` (the other commands use 0, 2 and 3 alike):
   output file, as OUT.failed.nc, unless --overwrite);
 * 4 ``numerics.max_steps`` used up before ``numerics.end_time``: the message gives the time
   reached; nothing written;
-* 5 the output could not be written (I/O error): one line with the path.
+* 5 the output could not be written: too little free space for the estimated size
+  (checked before the first step) or an I/O error while writing: one line with the path;
+* 130 / 143 stopped by SIGINT / SIGTERM: the file holds every output time reached and
+  says ``interrupted``; the message names it and the ``--resume`` command.
+
+``graflow run`` appends each output time to a working file as it is reached (NetCDF
+classic, committed per output time: see :mod:`graflow.io.netcdf`), which the final
+NetCDF-4 file replaces when the run ends; ``--resume`` continues an incomplete one.
 """
 
 from __future__ import annotations

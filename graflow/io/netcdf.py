@@ -481,12 +481,19 @@ class RunOutput:
     def record(self, rec) -> None:
         with self._region():
             ds = self._dataset(rec)
-            if self.file is None:
+            if self.file is None:  # made under a temporary name, in place with t = 0
                 raw = rec.gauge_state
-                self.file = RunFile.create(self.path, ds, rec.state.shape[0], rec.state.shape[1],
-                                           raw.shape[1:] if raw.shape[1] else (0, 0),
-                                           self.planned_times)
-                self.file.append(ds, rec)
+                with atomic_path(self.path) as tmp:
+                    run_file = RunFile.create(tmp, ds, rec.state.shape[0], rec.state.shape[1],
+                                              raw.shape[1:] if raw.shape[1] else (0, 0),
+                                              self.planned_times)
+                    try:
+                        run_file.append(ds, rec)
+                    except BaseException:
+                        run_file.close()
+                        raise
+                run_file.path = self.path
+                self.file = run_file
             else:
                 self.file.append(ds, rec)
             self.last_time = rec.time
