@@ -49,15 +49,32 @@ def spec(base: Path) -> dict:
                      "initial.fluid_layer.thickness.shapes.0.value": [0.6, 0.7, 0.8, 0.9]}}
 
 
-def conditions() -> dict:
+def _cpu_times() -> list[int] | None:
     try:
-        top = subprocess.run(["top", "-bn1"], capture_output=True, text=True, timeout=10)
-        cpu = [line for line in top.stdout.splitlines() if line.startswith("%Cpu")]
-        head = top.stdout.splitlines()[:1]
+        with open("/proc/stat") as fh:
+            return [int(v) for v in fh.readline().split()[1:]]
+    except OSError:
+        return None
+
+
+def conditions(since: list[int] | None = None) -> dict:
+    """Load average, the CPU line of ``top`` (its second sample) and, with ``since``
+    (from :func:`_cpu_times`), the machine's busy and steal fractions since then."""
+    try:
+        top = subprocess.run(["top", "-bn2", "-d0.5"], capture_output=True, text=True,
+                             timeout=10)
+        cpu = [line for line in top.stdout.splitlines() if line.startswith("%Cpu")][-1:]
     except (OSError, subprocess.SubprocessError):
-        cpu, head = [], []
-    return {"loadavg": list(os.getloadavg()), "top": head + cpu,
-            "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        cpu = []
+    out = {"loadavg": list(os.getloadavg()), "top_cpu": cpu,
+           "utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    now = _cpu_times()
+    if since is not None and now is not None:
+        delta = [b - a for a, b in zip(since, now)]
+        total = sum(delta[:8]) or 1  # user nice system idle iowait irq softirq steal
+        out["busy_fraction"] = 1 - (delta[3] + delta[4]) / total
+        out["steal_fraction"] = delta[7] / total if len(delta) > 7 else None
+    return out
 
 
 def main() -> None:
@@ -66,6 +83,9 @@ def main() -> None:
     parser.add_argument("--end-time", type=float, default=20.0)
     parser.add_argument("--out", type=Path, default=RESULTS / "benchmark_sweep.json")
     args = parser.parse_args()
+
+    import distributed  # noqa: F401 - imported once here (xarray's writer imports it when
+    #                      dask is installed, ~1 s): not counted as a per-member cost
 
     import graflow
     from graflow.campaign.provenance import environment
@@ -83,6 +103,7 @@ def main() -> None:
     rows: dict[str, dict] = {}
 
     # the old way: a serial loop of graflow.simulate in one process
+    ticks = _cpu_times()
     start = time.perf_counter()
     walls = []
     for m in plan.members:
@@ -90,19 +111,23 @@ def main() -> None:
         walls.append(float(ds.attrs["graflow_wall_time_s"]))
     serial = time.perf_counter() - start
     rows["serial_simulate_loop"] = {"wall_s": serial, "member_solver_s": walls,
-                                    "member_mean_s": sum(walls) / members}
+                                    "member_mean_s": sum(walls) / members,
+                                    "machine": conditions(ticks)}
 
     # the engine in this process (no dask): its own cost per member
+    ticks = _cpu_times()
     start = time.perf_counter()
     out = graflow.sweep.run_sweep(spec_path, work / "inprocess.nc", workers=0)
     wall = time.perf_counter() - start
     solver = float(out.dataset["member_wall_time"].sum())
     rows["engine_in_process"] = {"wall_s": wall, "members_solver_s": solver,
-                                 "overhead_per_member_s": (wall - solver) / members}
+                                 "overhead_per_member_s": (wall - solver) / members,
+                                 "machine": conditions(ticks)}
 
     for workers in (1, 2):
         from distributed import LocalCluster
 
+        ticks = _cpu_times()
         start = time.perf_counter()
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=logging.CRITICAL)
@@ -126,6 +151,7 @@ def main() -> None:
                     f"{label}_overhead_per_member_s": overhead,
                     f"{label}_overhead_fraction_of_member": overhead / (solver / members)}
         row["wall_s"] = startup + row["cold_wall_s"]  # what graflow sweep takes
+        row["machine"] = conditions(ticks)
         rows[f"dask_{workers}_workers"] = row
 
     after = conditions()

@@ -58,11 +58,11 @@ class SweepOutcome:
 
     @property
     def statuses(self) -> dict[str, int]:
-        values = self.dataset["member_status"].values.ravel().tolist()
+        """How many members completed, blew up, failed."""
         from graflow.sweep.variables import MEMBER_STATUSES
 
-        return {s: values.count(i) for i, s in enumerate(MEMBER_STATUSES) if s in
-                MEMBER_STATUSES}
+        values = self.dataset["member_status"].values.ravel().tolist()
+        return {s: values.count(i) for i, s in enumerate(MEMBER_STATUSES)}
 
 
 def default_store(output: str | Path) -> Path:
@@ -126,7 +126,7 @@ def run_sweep(spec: "SweepSpec | Mapping | str | Path", output: str | Path | Non
     from graflow.campaign.provenance import environment, utc_now
     from graflow.sweep.dataset import gather, write_sweep
     from graflow.sweep.engine import Engine
-    from graflow.sweep.store import Store
+    from graflow.sweep.store import Store, source_fingerprint
 
     plan = plan if plan is not None else plan_sweep(spec)
     out = None if output is None else Path(output)
@@ -144,6 +144,7 @@ def run_sweep(spec: "SweepSpec | Mapping | str | Path", output: str | Path | Non
     provenance = environment() | {
         "start": start, "end": utc_now(), "engine": where,
         "store": None if store is None else str(store),
+        "source_fingerprint": source_fingerprint(),
         "members": len(plan.members), "members_reused": summary.reused,
         "members_run": summary.ran, "members_retried": summary.retried,
         "members_lost": summary.lost}

@@ -1,8 +1,9 @@
 """The result store of a sweep or campaign: one file per member, keyed by its scene.
 
 A member's key is the SHA-256 of its fully resolved scene (canonical JSON, defaults
-included) and the graflow version, so a rerun finds exactly the members whose results it
-can reuse. Each record is a NumPy ``.npz`` archive (no pickles) written atomically
+included), the graflow version and a fingerprint of the source that computes a run
+(:func:`source_fingerprint`), so a rerun finds exactly the members whose results it can
+reuse, and an edited solver reuses nothing. Each record is a NumPy ``.npz`` archive (no pickles) written atomically
 (temporary file + ``os.replace``): the solver's raw arrays of a run that completed or blew
 up, or only the diagnostic of a member that raised. Files whose names start with a dot are
 unfinished writes and are ignored.
@@ -10,6 +11,7 @@ unfinished writes and are ignored.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
 import json
@@ -32,9 +34,30 @@ _STATIC = ("x", "bed_inclination", "bed_curvature", "bed_horizontal_position",
            "bed_elevation", "times", "gauge_x", "gauge_times")
 
 
+#: Parts of the graflow package that cannot change a run's raw result (presentation,
+#: output encoding, orchestration); every other module is part of the source fingerprint.
+_NOT_IN_FINGERPRINT = ("cli.py", "display.py", "plotting.py", "kernel_cache.py", "campaign",
+                       "comparison", "io", "sweep", "tradeoff")
+
+
+@functools.lru_cache(maxsize=1)
+def source_fingerprint() -> str:
+    """SHA-256 of the source of the graflow modules that compute a run (solver, numerics,
+    physics, schemas, ...): a changed kernel changes every key, even at the same version."""
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root)
+        if rel.parts[0] in _NOT_IN_FINGERPRINT:
+            continue
+        digest.update(rel.as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
 def member_key(scene: Any) -> str:
-    """Hash of the fully resolved scene and the graflow version."""
-    text = json.dumps({"graflow": __version__, "scene": json.loads(scene.to_json())},
+    """Hash of the fully resolved scene, the graflow version and the source fingerprint."""
+    text = json.dumps({"graflow": __version__, "source": source_fingerprint(),
+                       "scene": json.loads(scene.to_json())},
                       sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 

@@ -246,3 +246,19 @@ def test_members_on_different_grids_and_a_metric(tmp_path):
         expected = front_error(direct, load_curve(tmp_path / "front.csv"))["rms"]
         assert ds["metric_front_error"].values[member] == expected
     assert ds["metric_front_error"].attrs["units"] == "m"
+
+
+def test_store_keys_follow_the_scene_the_version_and_the_solver_source(monkeypatch):
+    from graflow.sweep import store
+
+    a, b = (graflow.schemas.parse_scene(base_scene(cells=n)) for n in (30, 31))
+    assert store.member_key(a) == store.member_key(
+        graflow.schemas.parse_scene(base_scene(cells=30)))
+    assert store.member_key(a) != store.member_key(b)
+    before = store.member_key(a)
+    monkeypatch.setattr(store, "__version__", "0.0.0-other")
+    assert store.member_key(a) != before
+    monkeypatch.undo()
+    store.source_fingerprint.cache_clear()
+    monkeypatch.setattr(store, "source_fingerprint", lambda: "edited solver")
+    assert store.member_key(a) != before
