@@ -34,10 +34,12 @@ _STATIC = ("x", "bed_inclination", "bed_curvature", "bed_horizontal_position",
            "bed_elevation", "times", "gauge_x", "gauge_times")
 
 
-#: Parts of the graflow package that cannot change a run's raw result (presentation,
-#: output encoding, orchestration); every other module is part of the source fingerprint.
+#: Parts of the graflow package that cannot change a run's raw result given its scene
+#: (presentation, output encoding, orchestration, the cases that build scenes, their data);
+#: every other module is part of the source fingerprint.
 _NOT_IN_FINGERPRINT = ("cli.py", "display.py", "plotting.py", "kernel_cache.py", "campaign",
-                       "comparison", "io", "sweep", "tradeoff")
+                       "comparison", "io", "sweep", "tradeoff", "experiments", "data",
+                       "examples.py", "datadir.py")
 
 
 @functools.lru_cache(maxsize=1)
