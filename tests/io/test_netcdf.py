@@ -268,3 +268,92 @@ def test_a_solver_run_writes_no_fraction_for_films(tmp_path):
     path = write_netcdf(tmp_path / "run.nc", ds)
     report = _cchecker(path)
     assert report["high_count"] == 0, _failures(report["high_priorities"])
+
+
+# --- the working file of graflow run (graflow.io.netcdf.RunFile) ---------------------------
+
+def test_temporary_files_name_their_process_and_stale_ones_are_removed(tmp_path):
+    seen = []
+    with ncmod.atomic_path(tmp_path / "run.nc") as tmp:
+        seen.append(tmp.name)
+        assert tmp in ncmod.LIVE_TEMPS
+        assert ncmod.remove_stale_temps(tmp_path / "run.nc") == []  # ours: kept
+    assert seen[0].startswith(f".run.nc.{os.getpid()}.") and seen[0].endswith(".tmp.nc")
+    assert ncmod.LIVE_TEMPS == set()
+    stale = tmp_path / ".run.nc.999999999.x.tmp.nc"
+    stale.write_bytes(b"")
+    other = tmp_path / ".other.nc.999999999.x.tmp.nc"
+    other.write_bytes(b"")
+    assert ncmod.remove_stale_temps(tmp_path / "run.nc") == [stale]
+    assert other.exists()
+
+
+def _working_file(tmp_path, records=3):
+    from graflow import solver
+    from graflow.controller import RunHooks, RunInterrupted
+    from graflow.schemas import parse_scene
+
+    scene = parse_scene({
+        "domain": {"length": 1.0, "cells": 1000, "left": "wall", "right": "wall"},
+        "fluid": {"density": 1000.0},
+        "initial": {"fluid_layer": {"thickness": {"background": 0.1, "shapes": [
+            {"kind": "box", "start": 0.0, "end": 0.5, "value": 0.1}]}}},
+        "numerics": {"end_time": 0.25, "output_interval": 0.05},
+        "gauges": {"interval": 0.0125, "stations": [{"name": "g", "x": 0.5}]}})
+    path = tmp_path / "run.nc"
+    sink = ncmod.RunOutput(path, 6)
+    checkpoints = []
+
+    def checkpoint(rec):
+        sink.checkpoint(rec)
+        checkpoints.append(rec.time)
+
+    try:
+        # progress_interval ~0: chunks of few steps, which end between output times
+        solver.run(scene, None, 1e-9, hooks=RunHooks(on_output=sink.record, on_checkpoint=checkpoint,
+                                         checkpoint_interval=0.0,
+                                         should_stop=lambda: sink.records >= records and (
+                                             checkpoints[-1] > sink.last_time)))
+    except RunInterrupted:
+        pass
+    sink.close("interrupted")
+    return path, scene, checkpoints
+
+
+def test_working_file_format_status_and_resume_state(tmp_path):
+    path, scene, checkpoints = _working_file(tmp_path)
+    with netCDF4.Dataset(path) as nc:
+        assert nc.data_model == "NETCDF3_64BIT_OFFSET"
+        assert nc.dimensions["time"].isunlimited() and len(nc.dimensions["time"]) == 3
+        assert nc.graflow_run_status == "interrupted" and nc.graflow_output_times == 6
+        assert nc["fluid_layer_fluid_volume_fraction"]._FillValue == FILL_VALUE
+    info = ncmod.inspect_run(path)
+    assert (info.status, info.times, info.planned_times, info.incomplete) == (
+        "interrupted", 3, 6, True)
+    assert "status interrupted, 3 of 6 output times" in info.summary()
+    run_file = ncmod.RunFile.reopen(path)
+    try:
+        assert ncmod.inspect_run(path).status == "running"
+        state = run_file.resume_state()
+        with pytest.raises(ValueError, match="status"):
+            run_file.set_status("done")
+    finally:
+        run_file.close("interrupted")
+    np.testing.assert_array_equal(state.times, [0.0, 0.05, 0.1])
+    assert len(state.states) == 3 and state.states[0].shape == (2, 1004)
+    # the checkpoint taken after the last output time is where a resume starts
+    assert state.time == checkpoints[-1] > 0.1
+    assert state.steps > 0 and 9 <= state.gauge_count <= 21
+
+
+def test_inspect_run_of_final_and_foreign_files(tmp_path, written):
+    path, _, _ = written
+    info = ncmod.inspect_run(path)
+    assert info.status == "completed" and not info.incomplete  # from graflow_status
+    plain = tmp_path / "plain.nc"
+    xr.Dataset({"a": ("t", [1.0])}).to_netcdf(plain)
+    assert ncmod.inspect_run(plain) is None
+    junk = tmp_path / "junk.nc"
+    junk.write_text("no")
+    with pytest.raises(OSError, match="cannot read"):
+        ncmod.inspect_run(junk)
