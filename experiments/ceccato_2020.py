@@ -27,8 +27,8 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from experiments.base import ExperimentCase, Measurement, Signature, register
-from experiments.common import MOST, REGIMES, fmt, front, share, water_ahead
+from .base import ExperimentCase, Measurement, Signature, register
+from .common import MOST, REGIMES, fmt, front, share, water_ahead
 
 L0, H0, FLUME = 0.04, 0.06, 0.7
 RHO_S = 2650.0  # Table 2 (the text of Section 4.1: 2626)

@@ -31,8 +31,8 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from experiments.base import ALIASES, ExperimentCase, Measurement, Signature, register
-from experiments.common import GRAINY, MOST, fmt, front, front_regimes, share, water_ahead
+from .base import ALIASES, ExperimentCase, Measurement, Signature, register
+from .common import GRAINY, MOST, fmt, front, front_regimes, share, water_ahead
 
 L0, H0, H_WET = 0.13, 0.16, 0.08
 FINE, COARSE = 0.84e-3, 6.02e-3  # bead diameters [m] (Section 4.2)

@@ -48,8 +48,8 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from experiments.base import ExperimentCase, Signature, register
-from experiments.common import REGIMES, fmt
+from .base import ExperimentCase, Signature, register
+from .common import REGIMES, fmt
 
 RADIUS = 4.75
 SPEEDS = {"slow": 0.01, "fast": 0.1}  # rad/s

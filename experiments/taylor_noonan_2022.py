@@ -24,10 +24,11 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
-from experiments.base import ALIASES, ExperimentCase, Measurement, Signature, register
-from experiments.common import (GRAINY, MOST, REGIMES, fmt, front, front_regimes,
-                                nearest_time, share)
 from graflow.schemas import parse_scene
+
+from .base import ALIASES, ExperimentCase, Measurement, Signature, register
+from .common import (GRAINY, MOST, REGIMES, fmt, front, front_regimes, nearest_time,
+                     share)
 
 CHUTE, RUNOUT, WIDTH, VOLUME, SLOPE = 8.23, 33.0, 2.09, 0.4, 30.0
 GAUGE_OFFSET = 6.23

@@ -49,8 +49,8 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from experiments.base import ExperimentCase, Measurement, Signature, register
-from experiments.common import MOST, fmt
+from .base import ExperimentCase, Measurement, Signature, register
+from .common import MOST, fmt
 
 FPS = 240.0  # GoPro frame rate of the runout files (upstream README)
 G1 = 9.81  # 1 g of the table [m s-2]
@@ -65,20 +65,24 @@ WATER_FILM = 1e-3  # m: depth criterion of a pure-fluid front (the former 1 mm t
 
 
 def _root() -> Path:
-    """data/webb-2024: under $GRAFLOW_DATA_DIR, the current directory's data/ (the repository
-    root, where README's commands run) or beside this package."""
-    import os
+    """``<data directory>/webb-2024`` (graflow.datadir: --data-dir, $GRAFLOW_DATA_DIR, else
+    the installed data), looked up at each call."""
+    from graflow.datadir import case_dir
 
-    rel = Path("webb-2024")
-    for root in (os.environ.get("GRAFLOW_DATA_DIR"), Path.cwd() / "data",
-                 Path(__file__).resolve().parents[1] / "data"):
-        if root and (Path(root) / rel / "Experimental_Conditions.txt").is_file():
-            return Path(root) / rel
-    return Path(__file__).resolve().parents[1] / "data" / rel
+    return case_dir("webb-2024")
 
 
-ROOT = _root()
-DATA = ROOT / "Runout_Output_Files"
+def _data() -> Path:
+    return _root() / "Runout_Output_Files"
+
+
+def __getattr__(name: str) -> Path:
+    # ROOT and DATA: the case's folder and its records' folder in the current data directory
+    if name == "ROOT":
+        return _root()
+    if name == "DATA":
+        return _data()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -120,13 +124,22 @@ class Condition:
         return self.fluid == "k"
 
     def record(self, data_dir: Path | None = None) -> Path:
-        return (data_dir or DATA) / f"{self.code}.txt"
+        return (data_dir or _data()) / f"{self.code}.txt"
+
+
+def conditions(path: Path | None = None) -> dict[str, Condition]:
+    """Test code → its :class:`Condition`, in the table's order (default: the data
+    directory's ``webb-2024/Experimental_Conditions.txt``)."""
+    path = path or _root() / "Experimental_Conditions.txt"
+    if not path.is_file():
+        raise ValueError(f"no Webb et al. conditions table {path} in the data directory "
+                         "(--data-dir, $GRAFLOW_DATA_DIR, else the installed data; "
+                         "'graflow examples DEST --data' copies the installed one)")
+    return _conditions(path)
 
 
 @lru_cache(maxsize=4)
-def conditions(path: Path | None = None) -> dict[str, Condition]:
-    """Test code → its :class:`Condition`, in the table's order."""
-    path = path or ROOT / "Experimental_Conditions.txt"
+def _conditions(path: Path) -> dict[str, Condition]:
     out = {}
     for line in path.read_text(encoding="utf-8").splitlines()[1:]:
         c = line.split()
@@ -140,14 +153,18 @@ def conditions(path: Path | None = None) -> dict[str, Condition]:
     return out
 
 
-@lru_cache(maxsize=128)
 def load_record(code: str, data_dir: Path | None = None):
     """{"fluid": FrontRecord, "grain": FrontRecord} of a run, or None without its file
-    (read once per process; the records' arrays are read-only)."""
+    (each file read once per process; the records' arrays are read-only)."""
+    path = conditions()[code].record(data_dir)
+    return _load_record(path) if path.is_file() else None
+
+
+@lru_cache(maxsize=128)
+def _load_record(path: Path):
     from graflow.comparison.fronts import load_runout
 
-    path = conditions()[code].record(data_dir)
-    return load_runout(path, FPS) if path.is_file() else None
+    return load_runout(path, FPS)
 
 
 def manning_n(viscosity: float, density: float) -> float:
@@ -175,7 +192,7 @@ def select(codes=None, gravity=None, bead_mm=None, fluids=None,
         unknown = [c for c in codes if c not in table]
         if unknown:
             raise ValueError(f"unknown Webb et al. test code(s) {', '.join(unknown)}; see "
-                             f"{ROOT / 'Experimental_Conditions.txt'}")
+                             f"{_root() / 'Experimental_Conditions.txt'}")
     elif gravity or bead_mm or fluids:
         codes = list(table)
     else:
@@ -312,7 +329,7 @@ class Webb2024(ExperimentCase):
         codes = self.selected()
         if not codes:
             raise ValueError("no Webb et al. run selected (no record in "
-                             f"{DATA} and no --runs/filter, or the filters match none)")
+                             f"{_data()} and no --runs/filter, or the filters match none)")
         return {code: parse_scene(self.scene_data(code)) for code in codes}
 
     # --- fronts and scores ----------------------------------------------------------------
@@ -384,7 +401,7 @@ class Webb2024(ExperimentCase):
             s = self.scores(code, results[code])
             if s is None:
                 out.append(Signature(f"{code}_fronts_match", "front radii against the data",
-                                     None, f"no measured record ({DATA.name}/{code}.txt)"))
+                                     None, f"no measured record ({_data().name}/{code}.txt)"))
                 continue
             phases = [(p, s[p]) for p in ("fluid", "grain") if s[p] is not None]
             ok = all(v["status"] == "ok" and v["rms_rel"] <= self.tolerance
@@ -425,7 +442,7 @@ class Webb2024(ExperimentCase):
             s = self.scores(code, ds)
             if s is None:
                 rows.append(_row(code, "comparison", "fronts", "missing", None, "",
-                                 f"no measured record {DATA.name}/{code}.txt"))
+                                 f"no measured record {_data().name}/{code}.txt"))
                 continue
             for phase in ("fluid", "grain"):
                 v = s[phase]
@@ -562,7 +579,7 @@ class Webb2024(ExperimentCase):
 def _volume_rows(code, ds) -> list[dict]:
     """Relative change of each phase's volume ∫ h 2πr dr between the first and the last
     output (the campaign's conservation table sums h dx, a plane flow's measure)."""
-    from experiments.common import volumes
+    from .common import volumes
 
     c = conditions().get(code)
     if c is None or ds.sizes.get("time", 0) == 0:
@@ -601,7 +618,7 @@ def _describe(phase, v) -> str:
 
 
 def _row(run, kind, metric, status, value, units, detail, score=None) -> dict:
-    from experiments.base import metric_row
+    from .base import metric_row
 
     return metric_row(run, kind, metric, status, value, units, detail, score)
 
@@ -618,12 +635,13 @@ def _sections(case: Webb2024, entry, rows, out_dir: Path) -> list[str]:
     score = {(r["run"], r["metric"]): r.get("score") for r in mine
              if r["kind"] == "comparison" and r.get("score") is not None}
     lines = ["### Fronts against the measurements", "",
-             f"Measured: `{DATA}` (Webb 2024, Zenodo doi:10.5281/zenodo.10912850, CC BY 4.0), "
-             f"frame k at t = k/{FPS:g} s. Each phase's front is the mean of the two cameras "
-             "where both see one, the one that does elsewhere; half their difference is the "
-             "measurement's spread, against which each error is set (error/spread: RMS error "
-             "over the RMS spread). Every frame of the record is scored; frames where no "
-             "camera sees a front are gaps; a model front that vanishes is counted as "
+             f"Measured: `{_data()}` (Webb 2024, Zenodo doi:10.5281/zenodo.10912850, "
+             f"CC BY 4.0), frame k at t = k/{FPS:g} s. Each phase's front is the mean of the "
+             "two cameras where both see one, the one that does elsewhere; half their "
+             "difference is the measurement's spread, against which each error is set "
+             "(error/spread: RMS error over the RMS spread). Every frame of the record is "
+             "scored; frames where no camera sees a front are gaps; a model front that "
+             "vanishes is counted as "
              "vanished, never held.", "",
              f"**Release:** the model starts from rest at t = 0 = frame 0 + "
              f"{case.release_delay:g} s (the upstream README: frame times are the time "

@@ -1,6 +1,7 @@
 """The ``graflow`` command line: run a scene, plot a run, print the schema and variables,
-run validation experiments into a campaign directory (``graflow experiment``), measure the
-speed–accuracy trade of a case (``graflow tradeoff``).
+copy the example scenes (``graflow examples``), run validation experiments into a campaign
+directory (``graflow experiment``), measure the speed–accuracy trade of a case
+(``graflow tradeoff``).
 
 Exit codes of ``graflow run`` (the other commands use 0, 2 and 3 alike):
 
@@ -525,6 +526,38 @@ def variables(
 
 
 @app.command()
+def examples(
+    dest: Annotated[Path, typer.Argument(
+        help="Folder to copy the example scenes into (created if missing).",
+        show_default=False)],
+    overwrite: Annotated[bool, typer.Option(
+        "--overwrite", help="Replace files of the same name in DEST.")] = False,
+    data: Annotated[bool, typer.Option(
+        "--data", help="Also copy the installed measurements into DEST/data (a starting "
+                       "point for --data-dir or GRAFLOW_DATA_DIR).")] = False,
+) -> None:
+    """Copy the example scenes (YAML, for graflow run) into DEST.
+
+    Exit codes: 0 copied; 2 DEST is not a folder, or a file to be written exists (nothing
+    written; --overwrite replaces it); 5 a file could not be written."""
+    from graflow.examples import ExamplesError, copy_examples
+
+    try:
+        written = copy_examples(dest, overwrite=overwrite, data=data)
+    except ExamplesError as exc:
+        raise _error(str(exc), EXIT_BAD_INPUT) from None
+    except OSError as exc:
+        raise _error(f"cannot write into {dest}: {exc.strerror or exc}", EXIT_IO) from None
+    scenes = [p for p in written if p.parent == dest]
+    for path in scenes:
+        typer.echo(str(path))
+    extra = len(written) - len(scenes)
+    typer.echo(f"wrote {len(scenes)} example scenes to {dest}"
+               + (f" and {extra} measurement files to {dest / 'data'}" if extra else "")
+               + (f" (try: graflow run {scenes[0]})" if scenes else ""))
+
+
+@app.command()
 def experiment(
     names: Annotated[Optional[list[str]], typer.Argument(  # noqa: UP007
         help="Experiment cases or aliases (see --list).", show_default=False,
@@ -535,8 +568,9 @@ def experiment(
     cells: Annotated[Optional[int], typer.Option(  # noqa: UP007
         "--cells", help="Number of cells of every run (overrides the case default).")
     ] = None,
-    data_dir: Annotated[Path, typer.Option(
-        "--data-dir", help="Measured data, one folder per case.")] = Path("data"),
+    data_dir: Annotated[Optional[Path], typer.Option(  # noqa: UP007
+        "--data-dir", help="Measured data, one folder per case.",
+        show_default="$GRAFLOW_DATA_DIR, else the data installed with graflow")] = None,
     list_: Annotated[bool, typer.Option(
         "--list", help="List the experiments and aliases, then exit.")] = False,
     quiet: Annotated[bool, typer.Option(
@@ -574,7 +608,7 @@ def experiment(
     options = {key: tuple(value) for key, value in (
         ("run_codes", [c.strip() for v in runs or () for c in v.split(",") if c.strip()]),
         ("gravity_levels", gravity), ("bead_sizes", bead_size), ("fluids", fluid)) if value}
-    from graflow import campaign
+    from graflow import campaign, datadir
 
     try:
         if list_:
@@ -590,7 +624,7 @@ def experiment(
             raise _error("name at least one experiment (graflow experiment --list); known: "
                          + ", ".join(campaign.known_names()), EXIT_BAD_INPUT)
         directory = out if out is not None else campaign.default_out_dir(names)
-        with Display(quiet) as display:
+        with Display(quiet) as display, datadir.using(data_dir):
             if not quiet:
                 display.compiling(scene for b in campaign.build_cases(names, cells, options)
                                   for scene in b.scenes.values())

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments import REGISTRY
+from graflow.experiments import REGISTRY
 from graflow.campaign.files import write_json
 from graflow.solver import run
 

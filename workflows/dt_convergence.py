@@ -88,7 +88,7 @@ def study(data: dict, grid: bool = False) -> dict:
 
 
 def case_scenes(names: list[str]) -> dict[str, dict]:
-    from experiments import REGISTRY
+    from graflow.experiments import REGISTRY
     from graflow.solver import needs_two_phase
 
     out = {}

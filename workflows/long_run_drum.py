@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-from experiments.leonardi_2015_drum import SPEEDS, LeonardiDrum  # noqa: E402
+from graflow.experiments.leonardi_2015_drum import SPEEDS, LeonardiDrum  # noqa: E402
 from graflow._version import __version__  # noqa: E402
 from graflow.solver import run  # noqa: E402
 from verification.test_two_phase import _volumes  # noqa: E402  (the tests' volume integrals)

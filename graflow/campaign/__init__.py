@@ -23,6 +23,7 @@ import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from graflow import datadir
 from graflow.campaign.cases import (
     BuiltCase,
     CampaignInputError,
@@ -126,7 +127,7 @@ def _run_one(engine, scene, label: str):
 
 
 def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = None,
-                 data_dir: str | Path = Path("data"),
+                 data_dir: str | Path | None = None,
                  progress: CampaignProgress | None = None,
                  resolution_check: bool = True,
                  phase_progress: PhaseProgress | None = None,
@@ -136,9 +137,11 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
     """Run the experiments ``names`` (case names or aliases) into ``out_dir``; returns it.
 
     ``cells`` overrides each case's default resolution; measured curves are looked up in
-    ``data_dir/<case>/``. With ``resolution_check`` every run is repeated at twice the
-    resolution and the change of its results is reported beside its error against the
-    measurements (graflow.campaign.resolution). Raises :class:`CampaignInputError` (unknown name, case or scene that
+    ``<data directory>/<case>/``, the data directory being ``data_dir``, else
+    ``$GRAFLOW_DATA_DIR``, else the installed measurements (:mod:`graflow.datadir`).
+    With ``resolution_check`` every run is repeated at twice the resolution and the change
+    of its results is reported beside its error against the measurements
+    (graflow.campaign.resolution). Raises :class:`CampaignInputError` (unknown name, case or scene that
     does not build) before anything is written. A run that blows up is written up to its last
     good state and reported (status ``failed``); see :func:`failed_runs`. ``progress``
     follows each run, ``phase_progress`` the plots written after each case's runs.
@@ -151,15 +154,16 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
     N processes, None one per core; ``scheduler`` on a running dask scheduler.
     """
     out = Path(out_dir)
-    data = Path(data_dir)
-    built = build_cases(names, cells, options)  # may raise: nothing written yet
+    data = datadir.data_dir(data_dir)
+    with datadir.using(data):
+        built = build_cases(names, cells, options)  # may raise: nothing written yet
 
     start = utc_now()
     env = environment()
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", _config(built, names, cells, data, options))
-    with _engine(out, workers, scheduler, retry_failed, progress, phase_progress,
-                 note) as engine:
+    with datadir.using(data), _engine(out, workers, scheduler, retry_failed, progress,
+                                      phase_progress, note) as engine:
         _prefetch(engine, built, resolution_check)
         return _campaign(engine, built, names, out, cells, data, env, start,
                          resolution_check, phase_progress)

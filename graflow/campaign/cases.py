@@ -1,4 +1,5 @@
-"""The experiment registry (the ``experiments`` package) and building the cases of a campaign.
+"""The experiment registry (the ``graflow.experiments`` package) and building the cases of a
+campaign.
 
 Everything here happens before anything is written: an unknown name raises
 :class:`UnknownExperimentError`, a case that does not build (bad parameters, a run whose scene
@@ -8,9 +9,7 @@ does not validate) raises :class:`CaseBuildError`.
 from __future__ import annotations
 
 import importlib
-import sys
 from dataclasses import dataclass
-from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -32,31 +31,16 @@ class CaseBuildError(CampaignInputError):
 
 
 class ExperimentsUnavailableError(CampaignInputError):
-    """The ``experiments`` package cannot be imported."""
+    """The ``graflow.experiments`` package cannot be imported."""
 
 
 def load_experiments() -> ModuleType:
-    """The ``experiments`` package (its REGISTRY, ALIASES and resolve).
-
-    It is looked up on ``sys.path`` first; from a source checkout whose ``experiments`` is
-    not installed, the repository holding this ``graflow`` package is tried next.
-    """
+    """The ``graflow.experiments`` package (its REGISTRY, ALIASES and resolve)."""
     try:
-        return importlib.import_module("experiments")
-    except ModuleNotFoundError as exc:
-        if exc.name != "experiments":
-            raise ExperimentsUnavailableError(
-                f"cannot import the experiments package: {exc}") from exc
-    repo = Path(__file__).resolve().parents[2]
-    if (repo / "experiments" / "__init__.py").is_file() and str(repo) not in sys.path:
-        sys.path.append(str(repo))
-        try:
-            return importlib.import_module("experiments")
-        except ImportError as exc:
-            raise ExperimentsUnavailableError(
-                f"cannot import the experiments package: {exc}") from exc
-    raise ExperimentsUnavailableError(
-        "the experiments package is not installed (pip install . from the repository)")
+        return importlib.import_module("graflow.experiments")
+    except ImportError as exc:
+        raise ExperimentsUnavailableError(
+            f"cannot import the experiments package graflow.experiments: {exc}") from exc
 
 
 def known_names(experiments: ModuleType | None = None) -> list[str]:

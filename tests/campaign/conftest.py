@@ -3,41 +3,18 @@
 from __future__ import annotations
 
 import contextlib
-import importlib
 import json
 import subprocess
-import sys
-import types
 from pathlib import Path
 from typing import ClassVar
 
 import pytest
 
+import graflow.experiments as experiments
+from graflow.experiments.base import ExperimentCase, Measurement, Signature
+from graflow.schemas import parse_scene
+
 REPO = Path(__file__).resolve().parents[2]
-
-
-def _experiments():
-    """The experiments package; while its case modules are still missing, a stand-in
-    package holding the real experiments.base (same REGISTRY, ALIASES, resolve)."""
-    try:
-        return importlib.import_module("experiments")
-    except ImportError:
-        for key in [k for k in sys.modules if k == "experiments" or k.startswith("experiments.")]:
-            del sys.modules[key]
-        pkg = types.ModuleType("experiments")
-        pkg.__path__ = [str(REPO / "experiments")]
-        sys.modules["experiments"] = pkg
-        base = importlib.import_module("experiments.base")
-        for name in ("ALIASES", "REGISTRY", "ExperimentCase", "Signature", "Measurement",
-                     "register", "resolve"):
-            setattr(pkg, name, getattr(base, name))
-        return pkg
-
-
-experiments = _experiments()
-from experiments.base import ExperimentCase, Measurement, Signature  # noqa: E402
-
-from graflow.schemas import parse_scene  # noqa: E402
 
 DUMMY = "dummy-dam-break"
 DUMMY_ALIAS = "dummies"

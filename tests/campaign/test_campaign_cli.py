@@ -61,7 +61,8 @@ def test_no_name_exits_2(dummy_case):
 
 def test_end_to_end_alias_default_out(dummy_case, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    write_gauge_curve(tmp_path / "data")  # default --data-dir: ./data
+    monkeypatch.setenv("GRAFLOW_DATA_DIR", str(tmp_path / "data"))
+    write_gauge_curve(tmp_path / "data")  # no --data-dir: $GRAFLOW_DATA_DIR
     res = runner.invoke(app, ["experiment", "dummies", "--cells", "20"])
     assert res.exit_code == 0, res.output
     out = tmp_path / "campaigns" / "dummies"

@@ -230,7 +230,7 @@ class FailingDummy(DummyDamBreak):
     name = "dummy-failing"
 
     def signatures(self, results):
-        from experiments.base import Signature
+        from graflow.experiments.base import Signature
 
         return [Signature("impossible", "never holds", False, "measured 1, expected 2")]
 

@@ -6,8 +6,8 @@ with the reason, never dropped."""
 import numpy as np
 import pytest
 
-from experiments import REGISTRY
-from experiments.common import volumes
+from graflow.experiments import REGISTRY
+from graflow.experiments.common import volumes
 from graflow.io import to_dataset
 from graflow.solver import run
 

@@ -12,8 +12,8 @@ import pytest
 import xarray as xr
 from typer.testing import CliRunner
 
-from experiments import REGISTRY
-from experiments import webb_2024 as W
+from graflow.experiments import REGISTRY
+from graflow.experiments import webb_2024 as W
 from graflow.comparison import fronts as F
 
 TABLE = Path(__file__).resolve().parents[2] / "data" / "webb-2024" / "Experimental_Conditions.txt"

@@ -10,7 +10,7 @@ about 2.4·10^4 and 2.5·10^4 steps (72 and 77 steps per simulated second), 1.5�
 import numpy as np
 import pytest
 
-from experiments.leonardi_2015_drum import LeonardiDrum
+from graflow.experiments.leonardi_2015_drum import LeonardiDrum
 from graflow.solver import run
 
 from .test_two_phase import _volumes
