@@ -27,7 +27,7 @@ import signal
 import threading
 import time as _time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -149,8 +149,6 @@ class LoopEnd:
     times: list[float]
     states: list[np.ndarray]
     wall_time: float = 0.0
-    resumed: bool = False
-    extra: dict = field(default_factory=dict)
 
 
 def drive(path: SteppedPath, num, ok_code: int, progress: ProgressCallback | None,
@@ -215,8 +213,7 @@ def drive(path: SteppedPath, num, ok_code: int, progress: ProgressCallback | Non
     if progress is not None:
         progress(t, num.end_time, steps)
     return LoopEnd(t=t, steps=steps, code=code, times=times, states=states,
-                   wall_time=wall_before + _time.perf_counter() - wall0,
-                   resumed=resume is not None)
+                   wall_time=wall_before + _time.perf_counter() - wall0)
 
 
 class StopRequests:

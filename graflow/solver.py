@@ -203,31 +203,27 @@ def run(scene, progress: ProgressCallback | None = None,
     """Run ``scene`` to its end time (or to a blow-up) and return the raw arrays.
 
     A scene with one medium takes its single-medium path; a mixture, or grains and fluid
-    together, take the two-phase path (:mod:`graflow.two_phase`).  ``hooks`` (a
-    :class:`graflow.controller.RunHooks`) receives every output time as it is reached,
-    resumes from a saved state and stops on request (:func:`graflow.controller.drive`)."""
-    return run_with(scene, progress, progress_interval, hooks=hooks)[0]
+    together, take the two-phase path (:mod:`graflow.two_phase`).  Both go through one time
+    loop, :func:`graflow.controller.drive`: ``hooks`` (a
+    :class:`graflow.controller.RunHooks`; by default those of
+    :func:`graflow.controller.hooks_installed`) receives every output time as it is
+    reached, resumes from a saved state and stops on request."""
+    from graflow.controller import drive
+
+    path, ok = stepper_for(scene)
+    end = drive(path, scene.numerics, ok, progress, progress_interval, hooks)
+    return finish_run(path, end, scene.numerics, ok)
 
 
 def stepper_for(scene):
-    """The path object :func:`graflow.controller.drive` steps for ``scene``, and its
-    kernels' success code."""
+    """The path object :func:`graflow.controller.drive` steps for ``scene`` (its
+    ``result`` builds the RunResult of any list of states), and its kernels' success
+    code."""
     if needs_two_phase(scene):
         from graflow.two_phase import TwoPhaseStepper
 
         return TwoPhaseStepper(scene), stepper.OK
     return _LayerStepper(scene, select_path(scene), Grid1D.from_scene(scene)), stepper.OK
-
-
-def run_with(scene, progress: ProgressCallback | None = None,
-             progress_interval: float = 0.25, *, hooks=None):
-    """:func:`run`, also returning the stepper (its ``result`` builds the RunResult of any
-    list of states: the per-output-time records of an incremental writer)."""
-    from graflow.controller import drive
-
-    path, ok = stepper_for(scene)
-    end = drive(path, scene.numerics, ok, progress, progress_interval, hooks)
-    return finish_run(path, end, scene.numerics, ok), path
 
 
 def finish_run(path, end, num, ok: int) -> RunResult:

@@ -32,6 +32,11 @@ import netCDF4
 import numpy as np
 import xarray as xr
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: no lock
+    fcntl = None  # type: ignore[assignment]
+
 from graflow.variables import FILL_VALUE, VARIABLES
 
 ENGINE = "netcdf4"
@@ -250,6 +255,14 @@ class RunFile:
         self.path = path
         self.nc = nc
         self._fd = os.open(path, os.O_RDONLY)  # fsync flushes the file through any descriptor
+        try:  # one writer at a time (the lock goes with the process, SIGKILL included)
+            if fcntl is not None:
+                fcntl.flock(self._fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(self._fd)
+            nc.close()
+            raise BlockingIOError(f"{str(path)!r} is being written by another process "
+                                  "(a graflow run still running)") from None
         self._closed = False
         self._records = len(nc.dimensions["time"])
 
@@ -512,6 +525,10 @@ class RunOutput:
         """Close the working file (setting ``status``); a failure to set it is ignored
         (the file keeps its committed records)."""
         if self.file is None:
+            return
+        if self.file._closed:
+            if status is not None:
+                mark_status(self.file.path, status)
             return
         try:
             self.file.close(status)

@@ -281,3 +281,17 @@ def test_scene_from_json_refuses_duplicate_keys_and_deep_nesting(small):
         Scene.from_json(doubled)
     with pytest.raises(SceneError, match="nested deeper than 64 levels"):
         Scene.from_json("[" * 10**5 + "]" * 10**5)
+
+
+def test_resume_of_a_file_another_run_is_writing_exits_2(tmp_path, small):
+    scene, path = small
+    out = tmp_path / "out.nc"
+    _interrupted_file(scene, out, 2)
+    writer = netcdf.RunFile.reopen(out)  # as a run still appending to it holds it
+    try:
+        res = runner.invoke(app, ["run", str(path), "-o", str(out), "--resume", "-q"])
+    finally:
+        writer.close("interrupted")
+    assert res.exit_code == EXIT_BAD_INPUT, res.output
+    assert "is being written by another process" in res.stderr
+    assert netcdf.inspect_run(out).times == 2
