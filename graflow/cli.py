@@ -363,7 +363,8 @@ def _run_steps(scene: Path, out: Path, overwrite: bool, quiet: bool, resume: boo
                 resumed.close()
             raise _error(f"--resume: cannot resume {str(working)!r}: {exc}",
                          EXIT_BAD_INPUT) from None
-        typer.echo(f"resuming {working} from t = {resume_state.time:.6g} s", err=True)
+        typer.echo(f"resuming {working} ({info.summary()}) from t = "
+                   f"{resume_state.time:.6g} s", err=True)
     else:
         resume_state = None
     sink = netcdf.RunOutput(working, planned, stop, attrs, resumed)
@@ -440,14 +441,14 @@ def _abandon_final_write(signum: int, sink, out: Path, scene: Path) -> bool:
     for tmp in pending:
         with contextlib.suppress(OSError):
             tmp.unlink()
-    status = "nothing written"
+    name = _signal.Signals(signum).name
+    message = f"interrupted by {name} while writing the final file; nothing written\n"
     if sink.file is not None and sink.path.exists():
         marked = netcdf.mark_status(sink.path, "interrupted")
-        status = (f"{sink.path} holds all {sink.records} output times"
-                  + (" (status interrupted)" if marked else ""))
-    name = _signal.Signals(signum).name
-    message = (f"interrupted by {name} while writing the final file: {status}; finish with: "
-               f"graflow run {scene} -o {out} --resume\n")
+        message = (f"interrupted by {name} while writing the final file: {sink.path} holds "
+                   f"all {sink.records} output times"
+                   + (" (status interrupted)" if marked else "")
+                   + f"; finish with: graflow run {scene} -o {out} --resume\n")
     with contextlib.suppress(OSError):
         os.write(2, message.encode("utf-8", "replace"))
     os._exit(128 + signum)
@@ -716,6 +717,58 @@ def _sweep(spec: Path, output: Path | None, workers: int | None, scheduler: str 
         typer.echo(line, err=True)
         raise typer.Exit(EXIT_RUN_FAILED)
     typer.echo(line)
+
+
+@app.command()
+def calibrate(
+    spec: Annotated[Path, typer.Argument(help="Calibration spec file (YAML, TOML or JSON; "
+                                              "docs/sweep.md).")],
+    out: Annotated[Optional[Path], typer.Option(  # noqa: UP007
+        "--out", "-o", help="Calibration directory (report.md, calibration.json, plots, "
+                            "store).", show_default="SPEC without suffix + '_calibration'")
+    ] = None,
+    fit_runs: Annotated[Optional[str], typer.Option(  # noqa: UP007
+        "--fit-runs", help="Comma-separated runs to fit (default: the spec's).")] = None,
+    test_runs: Annotated[Optional[str], typer.Option(  # noqa: UP007
+        "--test-runs", help="Comma-separated runs scored with the fitted values, not "
+                            "fitted (default: the spec's).")] = None,
+    workers: Annotated[Optional[int], typer.Option(  # noqa: UP007
+        "--workers", "-w", help="Worker processes of the local dask cluster (0: run in "
+                                "this process).", show_default="one per core", min=0)] = None,
+    scheduler: Annotated[Optional[str], typer.Option(  # noqa: UP007
+        "--scheduler", help="Address of a running dask scheduler to submit to.",
+        show_default="$GRAFLOW_SCHEDULER, else a local cluster")] = None,
+    quiet: Annotated[bool, typer.Option(
+        "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
+) -> None:
+    """Fit scene parameters to measured curves (a sweep, then scipy.optimize), with an
+    uncertainty and the score on held-out runs."""
+    from graflow.sweep.calibrate import calibrate as run_calibration
+    from graflow.sweep.spec import SweepSpecError
+
+    directory = out if out is not None else spec.with_name(f"{spec.stem}_calibration")
+
+    def runs(text: str | None) -> list[str] | None:
+        return None if text is None else [r.strip() for r in text.split(",") if r.strip()]
+
+    try:
+        with Display(quiet) as display:
+            summary = run_calibration(spec, directory, workers=workers, scheduler=scheduler,
+                                      fit_runs=runs(fit_runs), test_runs=runs(test_runs),
+                                      note=display.note, count=display.count)
+    except SweepSpecError as exc:
+        raise _error(str(exc), EXIT_BAD_INPUT) from None
+    except ValueError as exc:  # a case that does not build (CampaignInputError)
+        raise _error(str(exc), EXIT_BAD_INPUT) from None
+    except RuntimeError as exc:
+        raise _error(str(exc), EXIT_RUN_FAILED) from None
+    fitted = ", ".join(f"{p} = {f['value']:.4g} ± {f['uncertainty']:.2g}"
+                       for p, f in summary["parameters"].items())
+    test = summary["test"]
+    held = (f"; held-out RMS {test['rms']:.3g}" if test and test.get("rms") is not None
+            else "")
+    typer.echo(f"{fitted} (fit RMS {summary['fit']['rms']:.3g}{held})")
+    typer.echo(f"wrote {directory} (report: {directory / 'report.md'})")
 
 
 def _floats(text: str | None, name: str, kind=float) -> tuple | None:
