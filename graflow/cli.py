@@ -610,6 +610,7 @@ def experiment(
         ("run_codes", [c.strip() for v in runs or () for c in v.split(",") if c.strip()]),
         ("gravity_levels", gravity), ("bead_sizes", bead_size), ("fluids", fluid)) if value}
     from graflow import campaign, datadir
+    from graflow.sweep.engine import SchedulerUnreachable
 
     try:
         if list_:
@@ -637,6 +638,8 @@ def experiment(
                                   workers=workers, scheduler=scheduler,
                                   retry_failed=retry_failed, note=display.note)
     except campaign.CampaignInputError as exc:
+        raise _error(str(exc), EXIT_BAD_INPUT) from None
+    except SchedulerUnreachable as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     failed = campaign.failed_runs(directory)
     if failed:
@@ -678,6 +681,7 @@ def sweep(
 def _sweep(spec: Path, output: Path | None, workers: int | None, scheduler: str | None,
            retry_failed: bool, quiet: bool) -> None:
     from graflow import sweep as sweeps
+    from graflow.sweep.engine import SchedulerUnreachable
     from graflow.sweep.spec import SweepSpecError
 
     out = output if output is not None else spec.with_suffix(".nc")
@@ -700,6 +704,8 @@ def _sweep(spec: Path, output: Path | None, workers: int | None, scheduler: str 
             outcome = sweeps.run_sweep(spec, out, workers=workers, scheduler=scheduler,
                                        retry_failed=retry_failed, plan=plan,
                                        count=display.count, note=display.note)
+        except SchedulerUnreachable as exc:
+            raise _error(str(exc), EXIT_BAD_INPUT) from None
         except OSError as exc:
             raise _error(f"cannot write output {str(out)!r} or its store: "
                          f"{exc.strerror or exc}", EXIT_IO) from None
@@ -744,6 +750,7 @@ def calibrate(
     """Fit scene parameters to measured curves (a sweep, then scipy.optimize), with an
     uncertainty and the score on held-out runs."""
     from graflow.sweep.calibrate import calibrate as run_calibration
+    from graflow.sweep.engine import SchedulerUnreachable
     from graflow.sweep.spec import SweepSpecError
 
     directory = out if out is not None else spec.with_name(f"{spec.stem}_calibration")
@@ -756,7 +763,7 @@ def calibrate(
             summary = run_calibration(spec, directory, workers=workers, scheduler=scheduler,
                                       fit_runs=runs(fit_runs), test_runs=runs(test_runs),
                                       note=display.note, count=display.count)
-    except SweepSpecError as exc:
+    except (SweepSpecError, SchedulerUnreachable) as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     except ValueError as exc:  # a case that does not build (CampaignInputError)
         raise _error(str(exc), EXIT_BAD_INPUT) from None

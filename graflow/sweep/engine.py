@@ -33,7 +33,8 @@ from typing import Any
 
 from graflow.sweep.store import MemberRecord, Store, member_key, record_bytes, record_from_bytes
 
-__all__ = ["SCHEDULER_ENV", "Engine", "EngineSummary", "compute_member"]
+__all__ = ["SCHEDULER_ENV", "Engine", "EngineSummary", "SchedulerUnreachable",
+           "compute_member"]
 
 #: Environment variable naming the dask scheduler to submit to (``tcp://host:port``).
 SCHEDULER_ENV = "GRAFLOW_SCHEDULER"
@@ -68,6 +69,10 @@ def compute_member(scene_json: str, key: str) -> bytes:
     from graflow.schemas import Scene
 
     return _compute(Scene.from_json(scene_json), key)
+
+
+class SchedulerUnreachable(RuntimeError):
+    """The dask scheduler named by ``scheduler`` (or GRAFLOW_SCHEDULER) did not answer."""
 
 
 @dataclass
@@ -134,7 +139,12 @@ class Engine:
         from distributed import Client, LocalCluster
 
         if self.scheduler is not None:
-            self._client = Client(self.scheduler, timeout="30s")
+            try:  # waits distributed.comm.timeouts.connect (dask config, 30 s by default)
+                self._client = Client(self.scheduler)
+            except (OSError, ValueError, TypeError) as exc:
+                raise SchedulerUnreachable(
+                    f"cannot reach the dask scheduler at {self.scheduler!r}: "
+                    f"{type(exc).__name__}: {exc}") from None
         else:
             n = self.workers or os.cpu_count() or 1
             self._cluster = LocalCluster(

@@ -262,3 +262,14 @@ def test_store_keys_follow_the_scene_the_version_and_the_solver_source(monkeypat
     store.source_fingerprint.cache_clear()
     monkeypatch.setattr(store, "source_fingerprint", lambda: "edited solver")
     assert store.member_key(a) != before
+
+
+def test_unreachable_scheduler_exits_2(tmp_path):
+    import dask
+
+    spec = grid_spec(tmp_path)
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        res = runner.invoke(app, ["sweep", str(spec), "--scheduler", "tcp://127.0.0.1:9"])
+    assert res.exit_code == 2, res.output
+    assert "cannot reach the dask scheduler at 'tcp://127.0.0.1:9'" in res.stderr
+    assert "Traceback" not in res.output
