@@ -539,8 +539,9 @@ def examples(
 ) -> None:
     """Copy the example scenes (YAML, for graflow run) into DEST.
 
-    Exit codes: 0 copied; 2 DEST is not a folder, or a file to be written exists (nothing
-    written; --overwrite replaces it); 5 a file could not be written."""
+    Exit 2, writing nothing, when DEST is not a folder or a file to write exists.
+
+    Exit 5 when a file cannot be written."""
     from graflow.examples import ExamplesError, copy_examples
 
     try:
