@@ -162,10 +162,26 @@ def run(
     with StopRequests() as stop:
         try:
             _run(scene, output, overwrite, quiet, resume, checkpoint_interval, stop)
-        except (typer.Exit, typer.Abort):
+        except typer.Exit as exc:
+            if stop.signum is not None and exc.exit_code == 128 + stop.signum:
+                _end_interrupted(exc.exit_code)
+            raise
+        except typer.Abort:
             raise
         except Exception as exc:  # noqa: BLE001 - every failure is a clear exit, never a traceback
             raise _internal_error(exc) from None
+
+
+def _end_interrupted(code: int) -> None:
+    """End an interrupted run now: its file is closed and its message written, and the
+    interpreter's teardown (numba, xarray, HDF5: up to a second) would only delay the exit
+    a signal asked for.  Only when the command writes to the process's own streams (not
+    inside a test runner that captures them)."""
+    if sys.stdout is sys.__stdout__ and sys.stderr is sys.__stderr__:
+        with contextlib.suppress(OSError, ValueError):
+            sys.stdout.flush()
+            sys.stderr.flush()
+        os._exit(code)
 
 
 def _partial_output(out: Path) -> Path:
@@ -326,7 +342,8 @@ def _run_steps(scene: Path, out: Path, overwrite: bool, quiet: bool, resume: boo
     from graflow.controller import RunHooks, hooks_installed
     from graflow.io import gauge_dataset, netcdf, to_dataset
 
-    netcdf.remove_stale_temps(out)
+    for name in (out, _partial_output(out), _failed_output(out)):
+        netcdf.remove_stale_temps(name)  # of runs killed while they wrote these
     working, resumed = None, None
     if resume:
         working, info = _resume_source(out, scene_obj)

@@ -347,10 +347,11 @@ class RunFile:
         if k != self.records:
             raise ValueError(f"record {k} appended to {self.path} holding {self.records}")
         self._write_gauges(rec)
+        given = ds1.variables
         for name, var in nc.variables.items():
             if var.dimensions[:1] != ("time",) or name.startswith("restart_") or name == "time":
                 continue
-            values = ds1[name].values[0]
+            values = given[name].values[0]
             if "_FillValue" in var.ncattrs():
                 values = np.where(np.isnan(values), FILL_VALUE, values)
             var[k, ...] = values

@@ -3,7 +3,7 @@ opens with xarray and holds exactly the output times committed before the kill, 
 values of an uninterrupted run.
 
 The runs are real ``graflow run`` processes, forked from a warm server
-(tests/cli/_run_server.py) so that the two dozen kills do not each pay for the imports.
+(tests/cli/_run_server.py) so that the kills do not each pay for the imports.
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import contextlib
 import importlib.util
 import os
 import random
-import select
 import signal
 import time
 from pathlib import Path
 
+import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
@@ -54,28 +54,12 @@ def setting(tmp_path_factory):
     scene.write_text(yaml.safe_dump(SCENE))
     server = _run_server.RunServer([scene], directory)
     try:
-        last = _time_of_last_record(server, scene, directory / "ref.nc")
+        code, err = server.run(["run", scene, "-o", directory / "ref.nc", "-q"])
+        assert code == 0, err
         with xr.open_dataset(directory / "ref.nc", decode_times=False) as ref:
-            yield server, scene, directory, ref.load(), last
+            yield server, scene, directory, ref.load()
     finally:
         server.close()
-
-
-def _time_of_last_record(server, scene: Path, out: Path) -> float:
-    """Run the scene to the end; returns when (after its start) its last output time was
-    committed, watching the file (the final write and the process's exit come after)."""
-    t0 = time.monotonic()
-    server.start(["run", scene, "-o", out, "-q"])
-    planned, last = len(np.arange(0.0, 1.0 + 1e-9, 0.02)), None
-    while not select.select([server.proc.stdout], [], [], 0.02)[0]:
-        if last is None and out.exists():
-            with contextlib.suppress(OSError):
-                info = netcdf.inspect_run(out)
-                if info is not None and info.times == planned:
-                    last = time.monotonic() - t0
-    code, ended = server.wait()
-    assert code == 0
-    return last if last is not None else ended - t0
 
 
 def _check_partial(path: Path, ref: xr.Dataset) -> int:
@@ -104,28 +88,42 @@ def _check_partial(path: Path, ref: xr.Dataset) -> int:
     return n
 
 
+def _records(path: Path) -> int:
+    with contextlib.suppress(OSError, KeyError):
+        if path.exists():
+            with netCDF4.Dataset(path) as nc:
+                return len(nc.dimensions["time"])
+    return 0
+
+
 def test_sigkill_at_random_points_leaves_the_completed_output_times(setting):
-    server, scene, directory, ref, last = setting
+    server, scene, directory, ref = setting
     rng = random.Random(14)
-    # most kills while the run steps, a few after its last output time (the final write)
-    delays = [rng.uniform(0.0, last) for _ in range(KILLS - 4)]
-    delays += [last + rng.uniform(0.0, 0.3) for _ in range(4)]
-    rng.shuffle(delays)
+    planned = ref.sizes["time"]
+    # seeded kill points: after a random number of committed output times (0: at a random
+    # moment of the start), plus up to 20 ms, so that the kills land all along the run
+    # whatever the machine's load; the last ones during the final write
+    points = [(0, rng.uniform(0.0, 0.2))]
+    points += [(rng.randint(1, planned - 1), rng.uniform(0.0, 0.02)) for _ in range(KILLS - 4)]
+    points += [(planned, rng.uniform(0.0, 0.3)) for _ in range(3)]
     seen = []
-    for k, delay in enumerate(delays):
+    for k, (records, delay) in enumerate(points):
         out = directory / f"kill{k}.nc"
         child = server.start(["run", scene, "-o", out, "-q"])
+        deadline = time.monotonic() + 60
+        while _records(out) < records and time.monotonic() < deadline:
+            time.sleep(0.002)
         time.sleep(delay)
         with contextlib.suppress(ProcessLookupError):  # it may have completed
             os.kill(child["pid"], signal.SIGKILL)
         code, _ = server.wait()
+        assert code in (-signal.SIGKILL, 0)
         if not out.exists():  # killed before the first output time was committed
             seen.append(0)
             continue
         seen.append(_check_partial(out, ref))  # it opens, whenever the kill came
-        assert code in (-signal.SIGKILL, 0)
-    # the kills landed at many different points of the run, most of them midway
-    print("kills: output times held", seen, f"last output time committed after {last:.2f} s")
-    midway = [n for n in seen if 1 < n < ref.sizes["time"]]
+        assert seen[-1] >= records
+    print("kills: output times held", seen)
+    midway = [n for n in seen if 1 < n < planned]
     assert len(midway) >= KILLS // 2, seen
     assert len(set(midway)) >= KILLS // 4, seen
