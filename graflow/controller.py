@@ -34,6 +34,10 @@ import numpy as np
 
 ProgressCallback = Callable[[float, float, int], None]
 
+#: wall time [s] above which a kernel call halves the steps of the next (a stop request
+#: is answered between calls)
+MAX_CALL_S = 0.5
+
 
 class RunInterrupted(BaseException):
     """A run stopped on request (a signal); ``signum`` is the signal number (0: a request
@@ -191,7 +195,7 @@ def drive(path: SteppedPath, num, ok_code: int, progress: ProgressCallback | Non
             now = _time.perf_counter()
             if k > 0 and now - c0 < 0.5 * progress_interval:
                 chunk = min(chunk * 2, 1 << 22)
-            elif now - c0 > 2.0 * progress_interval and chunk > 1:
+            elif now - c0 > MAX_CALL_S and chunk > 1:
                 chunk //= 2  # keep each kernel call short: stop requests wait for it
             if progress is not None and now - last_report >= progress_interval:
                 progress(t, num.end_time, steps)
