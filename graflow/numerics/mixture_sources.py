@@ -23,6 +23,7 @@ import math
 from numba import njit
 
 from graflow.numerics import mixture_params as P
+from graflow.numerics.rows import HF, HG, HS, HW, QF, QG, QS, QW
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
 from graflow.physics.coupled_friction import coupled_mu_iv_speed
 from graflow.physics.dilatancy import (contact_pressure,
@@ -45,23 +46,23 @@ def mix_pure_layers(e, phi_g):
     """Fluid of the pure-fluid layer fills the pores (1 − φ^g) h^g of the pure-grain layer in
     the same cell; the saturated part joins the mixture, each phase with its own momentum;
     what is left (dry grains or free water) stays on top."""
-    hg, hf = e[0], e[2]
+    hg, hf = e[HG], e[HF]
     if hg <= 0.0 or hf <= 0.0:
         return
-    ug, uf = _vel(hg, e[1]), _vel(hf, e[3])
+    ug, uf = _vel(hg, e[QG]), _vel(hf, e[QF])
     pores = (1.0 - phi_g) * hg
     if hf >= pores:
         dg, df = hg, pores  # all grains saturated
     else:
         dg, df = hf / (1.0 - phi_g), hf
-    e[0] = hg - dg if dg < hg else 0.0
-    e[1] = e[0] * ug
-    e[2] = hf - df if df < hf else 0.0
-    e[3] = e[2] * uf
-    e[4] += phi_g * dg
-    e[5] += phi_g * dg * ug
-    e[6] += df
-    e[7] += df * uf
+    e[HG] = hg - dg if dg < hg else 0.0
+    e[QG] = e[HG] * ug
+    e[HF] = hf - df if df < hf else 0.0
+    e[QF] = e[HF] * uf
+    e[HS] += phi_g * dg
+    e[QS] += phi_g * dg * ug
+    e[HW] += df
+    e[QW] += df * uf
 
 
 @njit(cache=True, error_model="numpy")
@@ -70,18 +71,18 @@ def settle_dilute_mixture(e, phi_settle, phi_g):
     layer and its fluid the fluid layer, each with its momentum; :func:`mix_pure_layers`
     then fills the grains' pores again, so the cell holds a saturated mixture at φ^g with the
     excess fluid on top (graflow's closure; both phases conserved)."""
-    hs, hw = e[4], e[6]
+    hs, hw = e[HS], e[HW]
     if hw <= 0.0 or hs >= phi_settle * (hs + hw):
         return
-    us, uw = _vel(hs, e[5]), _vel(hw, e[7])
-    e[0] += hs / phi_g
-    e[1] += hs / phi_g * us
-    e[2] += hw
-    e[3] += hw * uw
-    e[4] = 0.0
-    e[5] = 0.0
-    e[6] = 0.0
-    e[7] = 0.0
+    us, uw = _vel(hs, e[QS]), _vel(hw, e[QW])
+    e[HG] += hs / phi_g
+    e[QG] += hs / phi_g * us
+    e[HF] += hw
+    e[QF] += hw * uw
+    e[HS] = 0.0
+    e[QS] = 0.0
+    e[HW] = 0.0
+    e[QW] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -93,51 +94,51 @@ def mass_transfer(e, s_rate, dt, phi_g, phi_max):
     grain layer return (M^s < 0) while φ^s < φ_max, then fluid is expelled upwards
     (M^f = −ρ^f S > 0). Every amount is limited by its source and by φ^s ≤ φ_max.
     Returns the signed grain volume moved up (for diagnostics)."""
-    hs, hw = e[4], e[6]
+    hs, hw = e[HS], e[HW]
     if hw <= 0.0 or s_rate == 0.0:
         return 0.0
     budget = abs(s_rate) * dt  # mixture volume change demanded [m]
-    us, uw = _vel(hs, e[5]), _vel(hw, e[7])
+    us, uw = _vel(hs, e[QS]), _vel(hw, e[QW])
     moved = 0.0
     if s_rate > 0.0:
-        df = min(budget, e[2])
+        df = min(budget, e[HF])
         if df > 0.0:
-            uf = _vel(e[2], e[3])
-            e[2] -= df
-            e[3] = e[2] * uf
-            e[6] += df
-            e[7] += df * uf
+            uf = _vel(e[HF], e[QF])
+            e[HF] -= df
+            e[QF] = e[HF] * uf
+            e[HW] += df
+            e[QW] += df * uf
             hw += df
             budget -= df
         if budget > 0.0 and hs > 0.0:
             phi_s = hs / (hs + hw)
             ds = min(budget * phi_s / (1.0 - phi_s), hs)
-            e[4] = hs - ds
-            e[5] = e[4] * us
-            e[0] += ds / phi_g
-            e[1] += ds / phi_g * us
+            e[HS] = hs - ds
+            e[QS] = e[HS] * us
+            e[HG] += ds / phi_g
+            e[QG] += ds / phi_g * us
             moved = ds
     else:
-        if e[0] > 0.0 and hs > 0.0:
+        if e[HG] > 0.0 and hs > 0.0:
             phi_s = hs / (hs + hw)
             room = max((phi_max * (hs + hw) - hs) / (1.0 - phi_max), 0.0)
-            ds = min(budget * phi_s / (1.0 - phi_s), phi_g * e[0], room)
+            ds = min(budget * phi_s / (1.0 - phi_s), phi_g * e[HG], room)
             if ds > 0.0:
-                ug = _vel(e[0], e[1])
-                e[0] = max(e[0] - ds / phi_g, 0.0)  # round-off when the layer empties
-                e[1] = e[0] * ug
-                e[4] += ds
-                e[5] += ds * ug
+                ug = _vel(e[HG], e[QG])
+                e[HG] = max(e[HG] - ds / phi_g, 0.0)  # round-off when the layer empties
+                e[QG] = e[HG] * ug
+                e[HS] += ds
+                e[QS] += ds * ug
                 hs += ds
                 budget -= ds * (1.0 - phi_s) / phi_s
                 moved = -ds
         if budget > 0.0:
             room = max(hw + hs - hs / phi_max, 0.0)
             df = min(budget, hw, room)
-            e[6] = hw - df
-            e[7] = e[6] * uw
-            e[2] += df
-            e[3] += df * uw
+            e[HW] = hw - df
+            e[QW] = e[HW] * uw
+            e[HF] += df
+            e[QF] += df * uw
     return moved
 
 
@@ -150,47 +151,47 @@ def move_to_fraction(e, phi1, phi_g):
     first (M^s < 0), then fluid is expelled upwards (M^f > 0). Each amount is limited by what
     its source holds; momentum moves at the velocity of the layer the mass leaves; both phases
     are conserved exactly. Needs 0 < ``phi1`` < 1 and a mixture holding both phases."""
-    hs, hw = e[4], e[6]
+    hs, hw = e[HS], e[HW]
     phi0 = hs / (hs + hw)
     if phi1 < phi0:
-        if e[2] > 0.0:
+        if e[HF] > 0.0:
             need = hs * (1.0 - phi1) / phi1 - hw
             if need > 0.0:
-                uf = _vel(e[2], e[3])
-                df = min(need, e[2])
-                e[2] = e[2] - df if df < e[2] else 0.0
-                e[3] = e[2] * uf
+                uf = _vel(e[HF], e[QF])
+                df = min(need, e[HF])
+                e[HF] = e[HF] - df if df < e[HF] else 0.0
+                e[QF] = e[HF] * uf
                 hw += df
-                e[6] = hw
-                e[7] += df * uf
+                e[HW] = hw
+                e[QW] += df * uf
         hs_t = phi1 * hw / (1.0 - phi1)
         if hs_t < hs:
-            us = _vel(hs, e[5])
+            us = _vel(hs, e[QS])
             ds = hs - hs_t
-            e[4] = hs_t
-            e[5] = hs_t * us
-            e[0] += ds / phi_g
-            e[1] += ds / phi_g * us
+            e[HS] = hs_t
+            e[QS] = hs_t * us
+            e[HG] += ds / phi_g
+            e[QG] += ds / phi_g * us
     elif phi1 > phi0:
-        if e[0] > 0.0:
+        if e[HG] > 0.0:
             need = phi1 * hw / (1.0 - phi1) - hs
             if need > 0.0:
-                ug = _vel(e[0], e[1])
-                held = phi_g * e[0]
+                ug = _vel(e[HG], e[QG])
+                held = phi_g * e[HG]
                 ds = min(need, held)
-                e[0] = e[0] - ds / phi_g if ds < held else 0.0
-                e[1] = e[0] * ug
+                e[HG] = e[HG] - ds / phi_g if ds < held else 0.0
+                e[QG] = e[HG] * ug
                 hs += ds
-                e[4] = hs
-                e[5] += ds * ug
+                e[HS] = hs
+                e[QS] += ds * ug
         hw_t = hs * (1.0 - phi1) / phi1
         if hw_t < hw:
-            uw = _vel(hw, e[7])
+            uw = _vel(hw, e[QW])
             df = hw - hw_t
-            e[6] = hw_t
-            e[7] = hw_t * uw
-            e[2] += df
-            e[3] += df * uw
+            e[HW] = hw_t
+            e[QW] = hw_t * uw
+            e[HF] += df
+            e[QF] += df * uw
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -198,8 +199,8 @@ def _extra_load(e, gc, kappa, p):
     """p_extra [Pa]: the normal stress on the mixture's bed contacts beyond its own buoyant
     weight, as the basal friction counts it (Eq. 49/64, model-notes 7): the curvature load
     of the mixture and the weight of an upper grain layer."""
-    hg, hs, hw = e[0], e[4], e[6]
-    ug, us, uw = _vel(hg, e[1]), _vel(hs, e[5]), _vel(hw, e[7])
+    hg, hs, hw = e[HG], e[HS], e[HW]
+    ug, us, uw = _vel(hg, e[QG]), _vel(hs, e[QS]), _vel(hw, e[QW])
     return p[P.RHO_S] * (kappa * hs * (us * us - p[P.GAMMA] * uw * uw)
                          + p[P.PHI_G] * hg * (gc + kappa * ug * ug))
 
@@ -209,9 +210,9 @@ def bed_pressure(e, gc, kappa, u_wall, p):
     """(p_c, tanψ, p_e, p_extra) of the cell state ``e`` (graflow.physics.dilatancy.
     contact_pressure on the shear thickness, with the extra load of :func:`_extra_load`);
     the mixture must be thicker than 0."""
-    hg, hs, hw = e[0], e[4], e[6]
+    hg, hs, hw = e[HG], e[HS], e[HW]
     hm = hs + hw
-    us = _vel(hs, e[5]) - u_wall
+    us = _vel(hs, e[QS]) - u_wall
     p_extra = _extra_load(e, gc, kappa, p)
     pc, tp, pe = contact_pressure(hm, shear_thickness(hm, hg, p[P.DIAM]), hs / hm, us,
                                   p_extra, p[P.RHO_S], p[P.RHO_F], gc, p[P.ETA], p[P.DIAM],
@@ -225,7 +226,7 @@ def dilatancy_active(e, p):
     """Whether the cell's mixture dilates or compacts (Eqs. 72–80): dilatancy on, a mixture
     thicker than h_min and than one grain diameter d (a sub-grain film has no skeleton to
     dilate: graflow's closure, docs/two-phase.md Section 4), holding both phases."""
-    hs, hw = e[4], e[6]
+    hs, hw = e[HS], e[HW]
     return (p[P.DILATANCY] > 0.5 and hs > 0.0 and hw > 0.0
             and hs + hw > max(p[P.H_MIN], p[P.DIAM]))
 
@@ -235,7 +236,7 @@ def buoyant_weight(e, gc, p):
     """P0 = (ρ^s* − ρ^f*) h^m φ^s g cosζ [Pa] (Eq. 79, ≥ 0): the particle pressure without
     excess pore pressure, which the basal friction of a cell without dilatancy uses (the
     friction of a dilating cell takes its contact pressure at the new speed instead)."""
-    return max((p[P.RHO_S] - p[P.RHO_F]) * e[4] * gc, 0.0) if e[4] > 0.0 else 0.0
+    return max((p[P.RHO_S] - p[P.RHO_F]) * e[HS] * gc, 0.0) if e[HS] > 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -243,7 +244,7 @@ def cap_packing(e, p):
     """A mixture (thicker than h_min) denser than φ_max gives its excess grains to the grain
     layer (or takes fluid of an upper fluid layer first, :func:`move_to_fraction`): φ^s ≤
     φ_max however the fluxes of its two phases left it (closest packing)."""
-    hs, hw = e[4], e[6]
+    hs, hw = e[HS], e[HW]
     if hw > 0.0 and hs + hw > p[P.H_MIN] and hs > p[P.PHI_MAX] * (hs + hw):
         move_to_fraction(e, p[P.PHI_MAX], p[P.PHI_G])
 
@@ -259,10 +260,10 @@ def dilatancy_relaxation(e, dt, gc, kappa, u_wall, p):
     :func:`dilatancy_active`."""
     if not dilatancy_active(e, p):
         return
-    hg, hs, hw = e[0], e[4], e[6]
+    hg, hs, hw = e[HG], e[HS], e[HW]
     hm = hs + hw
     phi0 = hs / hm
-    us = _vel(hs, e[5]) - u_wall
+    us = _vel(hs, e[QS]) - u_wall
     h_sh = shear_thickness(hm, hg, p[P.DIAM])
     _, tp, _, p_extra = bed_pressure(e, gc, kappa, u_wall, p)
     phi_star = equilibrium_volume_fraction(hm, h_sh, phi0, us, p_extra, p[P.RHO_S],
@@ -317,7 +318,7 @@ def coupled_friction_speed(e, u_rel, x0, a_dt, dt, p):
     """|ū^s − u_b| after the basal friction of mode :data:`COUPLED` of one cell
     (graflow.physics.coupled_friction.coupled_mu_iv_speed on the cell's coefficients;
     Coulomb: μ = tanδ without rate terms; the relaxation over ``dt``)."""
-    phi, e1, q, h_sh = feedback_coefficients(e[0], e[4], e[6], p)
+    phi, e1, q, h_sh = feedback_coefficients(e[HG], e[HS], e[HW], p)
     coulomb = int(p[P.MIX_LAW]) == COULOMB
     mu1 = p[P.MIX_P0]
     return coupled_mu_iv_speed(abs(u_rel), a_dt, x0, e1, p[P.K3] * (phi - p[P.PHI_C]),
@@ -344,9 +345,9 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     In the last two ``us`` is the velocity before the basal friction."""
     h_min = p[P.H_MIN]
     phi_g = p[P.PHI_G]
-    hg, hf, hs, hw = e[0], e[2], e[4], e[6]
+    hg, hf, hs, hw = e[HG], e[HF], e[HS], e[HW]
     hm = hs + hw
-    ug, uf, us, uw = _vel(hg, e[1]), _vel(hf, e[3]), _vel(hs, e[5]), _vel(hw, e[7])
+    ug, uf, us, uw = _vel(hg, e[QG]), _vel(hf, e[QF]), _vel(hs, e[QS]), _vel(hw, e[QW])
     mixture = hm > h_min
     gamma = p[P.GAMMA]
     locked = False
@@ -456,7 +457,7 @@ def friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_flui
     (from :func:`friction_before_basal` or the μ(Iv) solve it asks for): the mixture fluid
     follows its grains through the drag, a locked grain layer moves with them, and the pure
     layers of a cell without a mixture feel the basal friction; writes the momenta into e."""
-    hg, hf, hs, hw = e[0], e[2], e[4], e[6]
+    hg, hf, hs, hw = e[HG], e[HF], e[HS], e[HW]
     if share > 0.0:
         uw += (us - uw) * share
     if locked:
@@ -469,10 +470,10 @@ def friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_flui
                                      1.0) + u_wall
         if hf > 0.0 and k_fluid > 0.0:
             uf = manning_velocity(uf - u_wall, dt, k_fluid) + u_wall
-    e[1] = hg * ug
-    e[3] = hf * uf
-    e[5] = hs * us
-    e[7] = hw * uw
+    e[QG] = hg * ug
+    e[QF] = hf * uf
+    e[QS] = hs * us
+    e[QW] = hw * uw
 
 
 @njit(cache=True, error_model="numpy")

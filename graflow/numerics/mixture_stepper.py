@@ -22,6 +22,10 @@ from graflow.numerics.boundary import NG
 from graflow.numerics.multilayer import (N_FX, NPAIR, ZEROED, fill_ghosts_stack, fluxes_stack,
                                         reconstruct_stack)
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
+from graflow.numerics.rows import (BAD_BUFFER, BAD_CELL, BAD_ROW, EMPTY, GEO_HOOP, GEO_INV_R,
+                                   GEO_R_FACE, GEO_U_WALL, HF, HG, HS, HW, OVER_SATURATED,
+                                   PURE_FLUID, PURE_GRAINS, QF, QG, QS, QW, ROWS, SATURATED,
+                                   UNDER_SATURATED)
 from graflow.numerics.well_balance import N_WB, bed_coefficients
 from graflow.numerics.mixture_sources import (COULOMB, COUPLED, FIXED_LOAD, bed_pressure,
                                               buoyant_weight, cap_packing,
@@ -34,7 +38,6 @@ from graflow.physics.friction import manning_coefficient
 from graflow.physics.mixture import mu_iv_velocities
 
 OK, NEGATIVE_THICKNESS, NAN_THICKNESS, NAN_MOMENTUM = 0, 1, 2, 3
-ROWS = 8
 # rows of the per-cell scratch ``kf`` of update_stack: the Manning coefficients of the fluid
 # layer and of the mixture fluid (kept from the first stage), then the batch of cells whose
 # μ(Iv) basal friction is solved together: cell index, the solve's inputs and output, and
@@ -62,8 +65,8 @@ def _vel(h, q):
 @njit(cache=True, inline="always", error_model="numpy")
 def _phi_s(U, j):
     """φ^s of cell j's mixture, −1 where it holds none (the caller substitutes its own)."""
-    hm = U[4, j] + U[6, j]
-    return U[4, j] / hm if hm > 0.0 else -1.0
+    hm = U[HS, j] + U[HW, j]
+    return U[HS, j] / hm if hm > 0.0 else -1.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -73,7 +76,7 @@ def _finite_and_non_negative(V, j):
     total = 0.0
     for r in range(ROWS):
         total += V[r, j]
-    thinnest = min(min(V[0, j], V[2, j]), min(V[4, j], V[6, j]))
+    thinnest = min(min(V[HG, j], V[HF, j]), min(V[HS, j], V[HW, j]))
     return total - total == 0.0 and thinnest >= 0.0
 
 
@@ -120,7 +123,7 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
     at the velocities before the friction)."""
     for k in range(count):
         j = int(kf[C_CELL, k])
-        phi, e1, q, h_sh = feedback_coefficients(Uout[0, j], Uout[4, j], Uout[6, j], p)
+        phi, e1, q, h_sh = feedback_coefficients(Uout[HG, j], Uout[HS, j], Uout[HW, j], p)
         kf[C_W, k] = abs(kf[C_U, k])
         kf[C_E1, k] = e1
         kf[C_K2Q, k] = p[P.K2] * q
@@ -138,7 +141,7 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
         j = int(kf[C_CELL, k])
         for r in range(ROWS):
             e[r] = Uout[r, j]
-        u_wall = geo[3, j]
+        u_wall = geo[GEO_U_WALL, j]
         friction_after_basal(e, dt, gc_c[j], kappa_c[j], kf[C_UG, k], kf[C_UF, k],
                              math.copysign(kf[C_OUT, k], kf[C_U, k]) + u_wall, kf[C_UW, k],
                              kf[C_SHARE, k], kf[C_LOCKED, k] > 0.5,
@@ -189,41 +192,41 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
         phi_left, phi = phi_next, phi_here
         phi_right = _phi_s(U, j + 1)
         phi_next, phi_here = phi, phi_right
-        w_out, w_in, inv_r = geo[0, j + 1], geo[0, j], geo[1, j]
+        w_out, w_in, inv_r = geo[GEO_R_FACE, j + 1], geo[GEO_R_FACE, j], geo[GEO_INV_R, j]
         for r in range(ROWS):
             e[r] = U[r, j] - lam * (w_out * H[r, j] - w_in * H[r, j - 1]) * inv_r
-        hg, hf, hs, hw = U[0, j], U[2, j], U[4, j], U[6, j]
+        hg, hf, hs, hw = U[HG, j], U[HF, j], U[HS, j], U[HW, j]
         hm = hs + hw
         gc = gc_c[j]
-        hoop = dt * geo[2, j] * 0.5 * gc  # axisymmetric pressure source (graflow.grid)
-        e[1] += hoop * hg * hg
-        e[3] += hoop * hf * hf
-        e[5] += hoop * hm * hs
-        e[7] += hoop * hm * hw
-        e[1] += dt * gs_c[j] * hg
-        e[3] += dt * gs_c[j] * hf
-        e[5] += dt * gs_c[j] * hs
-        e[7] += dt * gs_c[j] * hw
+        hoop = dt * geo[GEO_HOOP, j] * 0.5 * gc  # axisymmetric pressure source (graflow.grid)
+        e[QG] += hoop * hg * hg
+        e[QF] += hoop * hf * hf
+        e[QS] += hoop * hm * hs
+        e[QW] += hoop * hm * hw
+        e[QG] += dt * gs_c[j] * hg
+        e[QF] += dt * gs_c[j] * hf
+        e[QS] += dt * gs_c[j] * hs
+        e[QW] += dt * gs_c[j] * hw
         s_rate = 0.0
         if hm > h_min:
             # an empty neighbour counts as this cell's φ^s
             dphi = limited_difference(phi_left if phi_left >= 0.0 else phi, phi,
                                       phi_right if phi_right >= 0.0 else phi, theta) * inv_dx
-            e[5] += dt * 0.5 * gamma * hm * hm * gc * dphi
-            e[7] -= dt * 0.5 * hm * hm * gc * dphi
+            e[QS] += dt * 0.5 * gamma * hm * hm * gc * dphi
+            e[QW] -= dt * 0.5 * hm * hm * gc * dphi
             if hg > h_min or hf > h_min:
-                dhm = (UR[4, j] + UR[6, j] - UL[4, j] - UL[6, j]) * inv_dx
+                dhm = (UR[HS, j] + UR[HW, j] - UL[HS, j] - UL[HW, j]) * inv_dx
             if hg > h_min:
-                e[1] -= dt * hg * gc * dhm
-                dload = limited_difference(U[0, j - 1] * gc_c[j - 1], hg * gc,
-                                           U[0, j + 1] * gc_c[j + 1], theta) * inv_dx
-                e[5] -= dt * hm * phi_g * dload
+                e[QG] -= dt * hg * gc * dhm
+                dload = limited_difference(U[HG, j - 1] * gc_c[j - 1], hg * gc,
+                                           U[HG, j + 1] * gc_c[j + 1], theta) * inv_dx
+                e[QS] -= dt * hm * phi_g * dload
             if hf > h_min:
-                e[3] -= dt * hf * gc * dhm
-                dload = limited_difference(U[2, j - 1] * gc_c[j - 1], hf * gc,
-                                           U[2, j + 1] * gc_c[j + 1], theta) * inv_dx
-                e[7] -= dt * hw * dload
-                e[5] -= dt * gamma * hs * dload
+                e[QF] -= dt * hf * gc * dhm
+                dload = limited_difference(U[HF, j - 1] * gc_c[j - 1], hf * gc,
+                                           U[HF, j + 1] * gc_c[j + 1], theta) * inv_dx
+                e[QW] -= dt * hw * dload
+                e[QS] -= dt * gamma * hs * dload
         # the dilatancy part h^m γ̇ tanψ of S is stiff: it is integrated with the other stiff
         # sources below (mixture_sources.dilatancy_relaxation); the divergence part stays here
         if hw > 0.0:
@@ -234,15 +237,15 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
                     e[r] = 0.0
                 elif code == OK:
                     code = NEGATIVE_THICKNESS
-                    bad[0] = j - ng
-                    bad[2] = r
+                    bad[BAD_CELL] = j - ng
+                    bad[BAD_ROW] = r
                     neg_value = e[r]  # reported in Uout (the diagnostic), not the later value
         mass_transfer(e, s_rate, dt, phi_g, p[P.PHI_MAX])
         # Heun combination, then the stiff steps over a1 dt on the combined value (L-stable,
         # see graflow.numerics.stepper.update)
         for r in range(ROWS):
             e[r] = a0 * U0[r, j] + a1 * e[r]
-        if e[0] == 0.0 and e[2] == 0.0 and e[4] == 0.0 and e[6] == 0.0:  # a dry cell
+        if e[HG] == 0.0 and e[HF] == 0.0 and e[HS] == 0.0 and e[HW] == 0.0:  # a dry cell
             for r in range(ROWS):
                 Uout[r, j] = 0.0
             kf[KF_FLUID, j] = 0.0
@@ -251,11 +254,11 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
         settle_dilute_mixture(e, p[P.PHI_SETTLE], phi_g)
         mix_pure_layers(e, phi_g)
         cap_packing(e, p)
-        u_wall = geo[3, j]
+        u_wall = geo[GEO_U_WALL, j]
         p_b = buoyant_weight(e, gc, p)
         if a0 == 0.0 and manning:  # Manning's k from the first stage, kept
-            kf[KF_FLUID, j] = manning_coefficient(e[2], p[P.G], p[P.MANNING], h_min) if e[2] > 0.0 else 0.0
-            hm_e = e[4] + e[6]
+            kf[KF_FLUID, j] = manning_coefficient(e[HF], p[P.G], p[P.MANNING], h_min) if e[HF] > 0.0 else 0.0
+            hm_e = e[HS] + e[HW]
             kf[KF_MIX, j] = manning_coefficient(hm_e, p[P.G], p[P.MANNING], h_min) if hm_e > 0.0 else 0.0
         k_fluid = kf[KF_FLUID, j] if manning else 0.0
         k_mix = kf[KF_MIX, j] if manning else 0.0
@@ -289,7 +292,7 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
             j = int(kf[B_CELL, k])
             for r in range(ROWS):
                 e[r] = Uout[r, j]
-            u_wall = geo[3, j]
+            u_wall = geo[GEO_U_WALL, j]
             friction_after_basal(e, dt_f, gc_c[j], kappa_c[j], kf[B_UG, k], kf[B_UF, k],
                                  kf[B_OUT, k] + u_wall, kf[B_UW, k], kf[B_SHARE, k],
                                  kf[B_LOCKED, k] > 0.5,
@@ -303,17 +306,17 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
     # the checks, cell by cell in order: the first failure counts (a negative Euler-stage
     # thickness found above, or a non-finite or negative result before it)
     for j in range(j0, j1):
-        if code != OK and bad[0] == j - ng:
+        if code != OK and bad[BAD_CELL] == j - ng:
             if code == NEGATIVE_THICKNESS:
-                Uout[bad[2], j] = neg_value  # the Euler-stage value that failed the check
+                Uout[bad[BAD_ROW], j] = neg_value  # the Euler-stage value that failed the check
             break
         if not _finite_and_non_negative(Uout, j):
             for r in range(ROWS):
                 v = Uout[r, j]
                 if v != v or abs(v) == math.inf:
                     code = NAN_THICKNESS if r % 2 == 0 else NAN_MOMENTUM
-                    bad[0] = j - ng
-                    bad[2] = r
+                    bad[BAD_CELL] = j - ng
+                    bad[BAD_ROW] = r
                     break
                 if r % 2 == 0 and v < 0.0:
                     if v > neg_tol:  # round-off of an emptied layer
@@ -321,10 +324,10 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
                         Uout[r + 1, j] = 0.0
                         continue
                     code = NEGATIVE_THICKNESS
-                    bad[0] = j - ng
-                    bad[2] = r
+                    bad[BAD_CELL] = j - ng
+                    bad[BAD_ROW] = r
                     break
-            if code != OK and bad[0] == j - ng:
+            if code != OK and bad[BAD_CELL] == j - ng:
                 break
     return code
 
@@ -379,7 +382,7 @@ def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c
         code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
                             theta, p, U1, kf, e, bad)
     if code != OK or stages == 1:
-        bad[1] = 1
+        bad[BAD_BUFFER] = 1
         return code, dt, 1
     a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb,
                 var_idx, n_var, gs_c, dx)
@@ -396,7 +399,7 @@ def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c
         code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
                             theta, p, U1, kf, e, bad)
         if code != OK:
-            bad[1] = 1
+            bad[BAD_BUFFER] = 1
             return code, dt, 1
         a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l,
                     off_r, wb, var_idx, n_var, gs_c, dx)
@@ -404,13 +407,13 @@ def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c
     code = update_stack(U1, U, b0, b1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta,
                         p, U2, kf, e, bad)
     if code != OK or stages == 2:
-        bad[1] = 2
+        bad[BAD_BUFFER] = 2
         return code, dt, 2
     _stage(U2, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb,
            var_idx, n_var, gs_c, dx)
     code = update_stack(U2, U, 1.0 / 3.0, 2.0 / 3.0, dt, dx, H, UL, UR, R, gs_c, gc_c,
                         kappa_c, geo, theta, p, U1, kf, e, bad)
-    bad[1] = 1
+    bad[BAD_BUFFER] = 1
     return code, dt, 1
 
 
@@ -485,30 +488,30 @@ def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, k
 def diagnostics(U, gc_c, kappa_c, u_wall, p, ng, p_b, p_e, regime):
     """Basal contact (particle) pressure p_c, excess pore pressure and flow regime of every
     interior cell (mixture_sources.bed_pressure: graflow.physics.dilatancy.contact_pressure)
-    (regime codes: 0 empty, 1 pure grains, 2 pure fluid, 3 saturated mixture,
-    4 under-saturated, 5 over-saturated; a layer is present where it is thicker than h_min);
+    (regime codes: graflow.numerics.rows; a layer is present where it is thicker than h_min);
     the shear is taken relative to the bed velocity ``u_wall``, as in :func:`update_stack`."""
     n = U.shape[1] - 2 * ng
     h_min = p[P.H_MIN]
     e = np.zeros(ROWS)
     for i in range(n):
         j = i + ng
-        hg, hf, hs, hw = U[0, j], U[2, j], U[4, j], U[6, j]
+        hg, hf, hs, hw = U[HG, j], U[HF, j], U[HS, j], U[HW, j]
         hm = hs + hw
         p_b[i] = 0.0
         p_e[i] = 0.0
         if hm > h_min:
             for r in range(ROWS):
                 e[r] = U[r, j]
-            e[5] = hs * desingularised_velocity(hs, U[5, j], h_min)
+            e[QS] = hs * desingularised_velocity(hs, U[QS, j], h_min)
             p_b[i], _, p_e[i], _ = bed_pressure(e, gc_c[j], kappa_c[j], u_wall[j], p)
-            regime[i] = 4 if hg > h_min else (5 if hf > h_min else 3)
+            regime[i] = (UNDER_SATURATED if hg > h_min
+                         else (OVER_SATURATED if hf > h_min else SATURATED))
         elif hg > h_min:
-            regime[i] = 1
+            regime[i] = PURE_GRAINS
         elif hf > h_min:
-            regime[i] = 2
+            regime[i] = PURE_FLUID
         else:
-            regime[i] = 0
+            regime[i] = EMPTY
 
 
 def work_arrays(n_tot: int):

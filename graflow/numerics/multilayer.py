@@ -36,6 +36,7 @@ from numba import njit
 
 from graflow.numerics.boundary import NG, OUTFLOW, WALL
 from graflow.numerics.reconstruction import desingularised_velocity
+from graflow.numerics.rows import HF, HG, HS, HW
 from graflow.numerics.single_layer import reconstruct
 from graflow.numerics.well_balance import reconstruct_balanced
 
@@ -281,15 +282,15 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, ze
         s = fa - (ng - 1)
         f1 = fb - s
         ap, am, inv = fx[AP, s:], fx[AM, s:], fx[INV, s:]
-        _face_totals(UR[0, s:], UR[2, s:], UR[4, s:], UR[6, s:], gc_e[s:], f1, fx[C_M, s:],
+        _face_totals(UR[HG, s:], UR[HF, s:], UR[HS, s:], UR[HW, s:], gc_e[s:], f1, fx[C_M, s:],
                      fx[HMIX_M, s:])
-        _face_totals(UL[0, s + 1:], UL[2, s + 1:], UL[4, s + 1:], UL[6, s + 1:], gc_e[s:], f1,
+        _face_totals(UL[HG, s + 1:], UL[HF, s + 1:], UL[HS, s + 1:], UL[HW, s + 1:], gc_e[s:], f1,
                      fx[C_P, s:], fx[HMIX_P, s:])
         fx[AP, fa:fb] = 0.0
         fx[AM, fa:fb] = 0.0
         if weighted:
-            _layer_weights(UR[0, s:], UR[2, s:], UR[4, s:], UR[6, s:], UL[0, s + 1:],
-                           UL[2, s + 1:], UL[4, s + 1:], UL[6, s + 1:], h_min, fx[W_G, s:],
+            _layer_weights(UR[HG, s:], UR[HF, s:], UR[HS, s:], UR[HW, s:], UL[HG, s + 1:],
+                           UL[HF, s + 1:], UL[HS, s + 1:], UL[HW, s + 1:], h_min, fx[W_G, s:],
                            fx[W_F, s:], fx[W_M, s:], f1)
         for p in range(NPAIR):
             if present & (1 << p):

@@ -21,6 +21,7 @@ from numba import njit
 
 from graflow.numerics.boundary import NG, PERIODIC, fill_ghosts
 from graflow.numerics.reconstruction import desingularised_velocity
+from graflow.numerics.rows import BAD_BUFFER, BAD_CELL
 from graflow.numerics.single_layer import fluxes, max_speed, reconstruct
 from graflow.numerics.well_balance import (N_WB, bed_coefficients, drained_fluxes,
                                            reconstruct_balanced)
@@ -76,14 +77,14 @@ def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa
         if code == OK:
             if he < neg_tol:  # a stage value below round-off: positivity lost
                 code = NEGATIVE_THICKNESS
-                bad[0] = j - ng
+                bad[BAD_CELL] = j - ng
                 h_out[j] = he
             elif not hn >= 0.0:
                 code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
-                bad[0] = j - ng
+                bad[BAD_CELL] = j - ng
             elif qn != qn or abs(qn) == math.inf:
                 code = NAN_MOMENTUM
-                bad[0] = j - ng
+                bad[BAD_CELL] = j - ng
     return code
 
 
@@ -132,7 +133,7 @@ def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r
     unrelaxed state survives the Heun average: stopped grains are at rest, steady flows are
     fixed points) and the hyperbolic part keeps SSP-RK2. Manning's k(h) is evaluated once
     per step, at the first stage's thickness (``kf``), and reused in the second. Returns a
-    failure code and writes the first offending cell into ``bad[0]``. With ``drain`` (a
+    failure code and writes the first offending cell into ``bad[BAD_CELL]``. With ``drain`` (a
     fluid on a slope, whose shoreline cells are reconstructed as lakes at rest) the fluxes
     are first limited by the draining time step of the cells they leave
     (:func:`graflow.numerics.well_balance.drained_fluxes`, into the scratch Hd, Hqd; 1, or
@@ -190,14 +191,14 @@ def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r
         if code == OK:
             if he < neg_tol:  # a stage value below round-off: positivity lost
                 code = NEGATIVE_THICKNESS
-                bad[0] = j - ng
+                bad[BAD_CELL] = j - ng
                 h_out[j] = he
             elif not hn >= 0.0:
                 code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
-                bad[0] = j - ng
+                bad[BAD_CELL] = j - ng
             elif qn != qn or abs(qn) == math.inf:
                 code = NAN_MOMENTUM
-                bad[0] = j - ng
+                bad[BAD_CELL] = j - ng
     return code
 
 
@@ -272,7 +273,7 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
                       inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
                       kf, bad, drain, Hd, Hqd)
     if code != OK or stages == 1:
-        bad[1] = 1
+        bad[BAD_BUFFER] = 1
         return code, dt, 1
     a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
                     right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
@@ -290,7 +291,7 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
                       inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
                       kf, bad, drain, Hd, Hqd)
         if code != OK:
-            bad[1] = 1
+            bad[BAD_BUFFER] = 1
             return code, dt, 1
         a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r,
                         left, right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c,
@@ -300,14 +301,14 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
                   hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h2, q2, kf, bad, drain, Hd,
                   Hqd)
     if code != OK or stages == 2:
-        bad[1] = 2
+        bad[BAD_BUFFER] = 2
         return code, dt, 2
     _fluxes_of(h2, q2, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
                theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
     code = update(h2, q2, h, q, 1.0 / 3.0, 2.0 / 3.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c,
                   r_e, inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
                   kf, bad, drain, Hd, Hqd)
-    bad[1] = 1
+    bad[BAD_BUFFER] = 1
     return code, dt, 1
 
 
@@ -322,7 +323,7 @@ def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
     of the ``stages``-stage SSP Runge–Kutta method (1, 2 or 3).
 
     Returns ``(t, steps, code, g_next)``; on failure ``h, q`` keep the last good state, ``t``
-    is its time, ``bad[0]`` the offending cell and ``bad[1]`` the buffer holding its values
+    is its time, ``bad[BAD_CELL]`` the offending cell and ``bad[BAD_BUFFER]`` the buffer holding its values
     (1: h1, q1; 2: h2, q2). A step one of whose stages goes negative is redone whole with
     Δt/2, at most max_halvings times, before the run stops.
     """
