@@ -15,6 +15,7 @@ import numpy as np
 
 from graflow.grid import Grid1D
 from graflow.numerics import stepper
+from graflow.physics.laws import FLUID_BED, GRAIN_BED, bind_friction
 from graflow.result import FailureDiagnostic, RunResult
 
 ProgressCallback = Callable[[float, float, int], None]
@@ -69,14 +70,10 @@ def integrator(scene) -> str:
 
 
 def grain_law(scene) -> tuple[int, tuple[float, ...]]:
-    """Friction law code and parameters of the pure grains (Coulomb or μ(I))."""
-    grains = scene.grains
-    rheo = grains.rheology
-    if rheo.kind == "coulomb":
-        return stepper.COULOMB, (float(np.tan(np.radians(rheo.friction_angle))), 0.0, 0.0,
-                                 0.0, 0.0)
-    i0 = rheo.inertial_number_scale(grains.diameter, grains.volume_fraction)
-    return stepper.MU_I, (rheo.mu1, rheo.mu2, i0, grains.diameter, grains.volume_fraction)
+    """Friction law code and its five kernel parameters (zero-padded) of the pure grains
+    (graflow.physics.laws.bind_friction in the grain-bed role)."""
+    code, params = bind_friction(GRAIN_BED, scene.grains.rheology, scene.grains)
+    return code, tuple(params) + (0.0,) * (5 - len(params))
 
 
 def select_path(scene) -> LayerPath:
@@ -85,9 +82,9 @@ def select_path(scene) -> LayerPath:
         raise UnsupportedSceneError("initial: this scene needs the two-phase path")
     init = scene.initial
     if init.fluid_layer is not None:
-        n = scene.fluid.manning_n
-        law = stepper.MANNING if n > 0.0 else stepper.NO_FRICTION
-        return LayerPath("pure_fluid", "fluid_layer", law, (n, 0.0, 0.0, 0.0, 0.0), False, 1.0)
+        law, _ = bind_friction(FLUID_BED, scene.fluid)
+        return LayerPath("pure_fluid", "fluid_layer", law,
+                         (scene.fluid.manning_n, 0.0, 0.0, 0.0, 0.0), False, 1.0)
     law, params = grain_law(scene)
     return LayerPath("pure_grains", "grain_layer", law, params, True,
                      scene.grains.volume_fraction)

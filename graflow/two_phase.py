@@ -15,6 +15,7 @@ from graflow.grid import Grid1D
 from graflow.numerics import mixture_params as MP
 from graflow.numerics import mixture_stepper as ms
 from graflow.numerics import stepper
+from graflow.physics.laws import MIXTURE_BED, bind_friction
 from graflow.physics.mixture import KOZENY_CARMAN
 from graflow.result import FailureDiagnostic, RunResult
 
@@ -42,12 +43,9 @@ def parameters(scene) -> np.ndarray:
     law, params = grain_law(scene) if scene.grains else (stepper.COULOMB, (0.5, 0, 0, 0, 0))
     p[MP.GRAIN_LAW] = law
     p[MP.GRAIN_P0], p[MP.GRAIN_P1], p[MP.GRAIN_P2] = params[:3]
-    rheo = mix.rheology
-    if rheo.kind == "coulomb":
-        p[MP.MIX_LAW], p[MP.MIX_P0] = stepper.COULOMB, np.tan(np.radians(rheo.friction_angle))
-    else:
-        p[MP.MIX_LAW] = MP.MU_IV
-        p[MP.MIX_P0], p[MP.MIX_P1], p[MP.MIX_P2] = rheo.mu1, rheo.mu2, rheo.i0
+    law, params = bind_friction(MIXTURE_BED, mix.rheology)
+    p[MP.MIX_LAW] = law
+    p[[MP.MIX_P0, MP.MIX_P1, MP.MIX_P2][:len(params)]] = params
     p[MP.PHI_C], p[MP.K2], p[MP.K3], p[MP.K4] = (mix.critical_volume_fraction, mix.k2, mix.k3,
                                                  mix.k4)
     p[MP.PHI_MAX], p[MP.DILATANCY] = mix.max_volume_fraction, float(mix.dilatancy)

@@ -13,5 +13,5 @@ INV_RHO_S, GAMMA, DRAG_K = 24, 25, 26
 PHI_LO = 27
 N_PARAMS = 28
 
-# friction-law codes shared with graflow.numerics.stepper (COULOMB = 2, MU_I = 3)
-MU_IV = 4
+# friction-law codes: graflow.physics.laws (the registry)
+from graflow.physics.laws import MU_IV  # noqa: E402,F401

@@ -24,6 +24,7 @@ from numba import njit
 
 from graflow.numerics import mixture_params as P
 from graflow.numerics.rows import HF, HG, HS, HW, QF, QG, QS, QW
+from graflow.physics.laws import COULOMB, MU_I, MU_IV  # noqa: F401
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
 from graflow.physics.coupled_friction import coupled_mu_iv_speed
 from graflow.physics.dilatancy import (contact_pressure,
@@ -33,7 +34,6 @@ from graflow.physics.dilatancy import (contact_pressure,
 from graflow.physics.mixture import (implicit_drag_share_of_phases,
                                      mu_iv_velocity)
 
-COULOMB, MU_I = 2, 3
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -293,8 +293,10 @@ def _hyperbolic_slip(w, gc, rho_upper, rho_lower, h_total):
 def _grain_friction(law, u, h, dt, normal, p, gain):
     if law == COULOMB:
         return coulomb_velocity(u, dt, normal * gain, p[P.GRAIN_P0])
-    return mu_i_velocity(u, h, dt, normal, p[P.GRAIN_P0], p[P.GRAIN_P1], p[P.GRAIN_P2],
-                         p[P.DIAM], p[P.PHI_G], p[P.H_MIN], gain)
+    if law == MU_I:
+        return mu_i_velocity(u, h, dt, normal, p[P.GRAIN_P0], p[P.GRAIN_P1], p[P.GRAIN_P2],
+                             p[P.DIAM], p[P.PHI_G], p[P.H_MIN], gain)
+    return math.nan  # not a registered code (graflow.physics.laws binds only those)
 
 
 # what friction_before_basal leaves of the mixture grains' basal friction

@@ -22,13 +22,13 @@ from numba import njit
 from graflow.numerics.boundary import NG, PERIODIC, fill_ghosts
 from graflow.numerics.reconstruction import desingularised_velocity
 from graflow.numerics.rows import BAD_BUFFER, BAD_CELL
+from graflow.physics.laws import COULOMB, MANNING, MU_I, NO_FRICTION  # noqa: F401
 from graflow.numerics.single_layer import fluxes, max_speed, reconstruct
 from graflow.numerics.well_balance import (N_WB, bed_coefficients, drained_fluxes,
                                            reconstruct_balanced)
 from graflow.physics.friction import (coulomb_velocity, manning_coefficient, manning_velocity,
                                       mu_i_velocity)
 
-NO_FRICTION, MANNING, COULOMB, MU_I = 0, 1, 2, 3
 # failure codes returned by the kernels
 OK, NEGATIVE_THICKNESS, NAN_THICKNESS, NAN_MOMENTUM = 0, 1, 2, 3
 POSITIVITY_CFL = 0.5  # Kurganov & Petrova (2007): a forward-Euler stage keeps h >= 0
@@ -46,7 +46,9 @@ def _friction(law, u_star, h, dt, normal, g, h_min, k, p0, p1, p2, p3, p4):
         return coulomb_velocity(u_star, dt, normal, p0)
     if law == MU_I:
         return mu_i_velocity(u_star, h, dt, normal, p0, p1, p2, p3, p4, h_min)
-    return u_star
+    if law == NO_FRICTION:
+        return u_star
+    return math.nan  # not a registered code (graflow.physics.laws binds only those)
 
 
 @njit(cache=True, error_model="numpy")

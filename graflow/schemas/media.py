@@ -23,6 +23,8 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
+from graflow.physics.friction import mu_of_inertial_number
+from graflow.physics.mixture import mu_of_viscous_number
 from graflow.schemas.base import Real, NO_UNITS, SchemaModel, SchemaProblems, quantity
 
 __all__ = ["CoulombRheology", "Fluid", "Grains", "MuIRheology", "MuIvRheology", "Rheology"]
@@ -105,7 +107,7 @@ class MuIRheology(SchemaModel):
     def friction_coefficient(self, inertial_number: np.ndarray | float, i0: float) -> np.ndarray:
         """μ(I) = μ1 + (μ2 − μ1) I/(I0 + I), vectorised; μ(0) = μ1."""
         i = np.asarray(inertial_number, dtype=float)
-        return self.mu1 + (self.mu2 - self.mu1) * i / (i0 + i)
+        return mu_of_inertial_number.py_func(i, self.mu1, self.mu2, i0)
 
 
 class MuIvRheology(SchemaModel):
@@ -149,9 +151,11 @@ class MuIvRheology(SchemaModel):
     ) -> np.ndarray:
         """μ(Iv) of Eq. 86, vectorised; μ(0) = μ1^s (Iv clipped at 0)."""
         iv = np.maximum(np.asarray(viscous_number, dtype=float), 0.0)
-        return (self.mu1 + (self.mu2 - self.mu1) * iv / (self.i0 + iv) + iv
-                + 2.5 * critical_volume_fraction * np.sqrt(iv))
+        return _MU_IV(iv, self.mu1, self.mu2, self.i0, critical_volume_fraction)
 
+
+#: the registry's μ(Iv) (graflow.physics.laws), elementwise
+_MU_IV = np.vectorize(mu_of_viscous_number.py_func, otypes=[float])
 
 #: Any grain rheology, discriminated on ``kind``.
 Rheology = Annotated[CoulombRheology | MuIRheology, Field(discriminator="kind")]
