@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import model_validator
 
 from graflow.schemas.base import NO_UNITS, SchemaModel, SchemaProblems, quantity
+from graflow.schemas.errors import SceneError
 from graflow.schemas.bed import Bed, BedSegment, ConstantBed, SegmentedBed, TableBed
 from graflow.schemas.domain import Boundary, Domain
 from graflow.schemas.gauges import Gauges, Station
@@ -186,12 +187,10 @@ class Scene(SchemaModel):
 
     @classmethod
     def from_json(cls, text: str | bytes) -> Scene:
-        """Parse a scene from JSON text; raises :class:`~graflow.schemas.loading.SceneError`."""
+        """Parse a scene from JSON text; raises :class:`~graflow.schemas.errors.SceneError`."""
         from pydantic import ValidationError
-
-        from graflow.schemas.loading import SceneError  # local import: loading imports this module
 
         try:
             return cls.model_validate_json(text)
         except ValidationError as exc:
-            raise SceneError.from_validation_error(exc) from None
+            raise SceneError.from_validation_error(exc, cls) from None
