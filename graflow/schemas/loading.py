@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from graflow.schemas.base import SchemaProblems, format_value
+from graflow.schemas.base import format_value
 from graflow.schemas.errors import SceneError
 from graflow.schemas.scene import Scene
 
