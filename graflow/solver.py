@@ -14,29 +14,13 @@ import numpy as np
 
 from graflow.grid import Grid1D
 from graflow.numerics import stepper
+from graflow.binding import (Gauges, MaxStepsExceeded, UnsupportedSceneError,  # noqa: F401
+                             finish_run, grain_law, integrator, max_steps_error,
+                             needs_two_phase)
+from graflow.physics.laws import FLUID_BED, bind_friction
 from graflow.result import FailureDiagnostic, RunResult
 
 ProgressCallback = Callable[[float, float, int], None]
-
-
-class MaxStepsExceeded(RuntimeError):
-    """A run used up ``numerics.max_steps`` before its end time (``t``: the time reached)."""
-
-    def __init__(self, message: str, t: float, max_steps: int, end_time: float):
-        super().__init__(message)
-        self.t, self.max_steps, self.end_time = t, max_steps, end_time
-
-
-def max_steps_error(num, t: float) -> MaxStepsExceeded:
-    """The error of a run that used up ``numerics.max_steps`` before its end time."""
-    return MaxStepsExceeded(
-        f"numerics.max_steps = {num.max_steps} reached at t = {t:.6g} s before "
-        f"numerics.end_time = {num.end_time:.6g} s; raise numerics.max_steps",
-        float(t), int(num.max_steps), float(num.end_time))
-
-
-class UnsupportedSceneError(ValueError):
-    """The scene is valid but asks for physics this version of graflow does not have."""
 
 
 @dataclass(frozen=True)
@@ -51,69 +35,18 @@ class LayerPath:
     volume_fraction: float  # φ of the layer's own medium (φ^g, or 1 for the fluid)
 
 
-def needs_two_phase(scene) -> bool:
-    """A scene needs the two-phase path when it holds a mixture or both media."""
-    init = scene.initial
-    return init.mixture_layer is not None or (
-        init.grain_layer is not None and init.fluid_layer is not None)
-
-
-def integrator(scene) -> str:
-    """The time integrator a scene runs with: ``numerics.time_integrator``, where 'auto' is
-    'ssp_rk3' on the two-phase path and 'ssp_rk2' on the single-medium paths."""
-    name = scene.numerics.time_integrator
-    if name == "auto":
-        return "ssp_rk3" if needs_two_phase(scene) else "ssp_rk2"
-    return name
-
-
-def grain_law(scene) -> tuple[int, tuple[float, ...]]:
-    """Friction law code and parameters of the pure grains (Coulomb or μ(I))."""
-    grains = scene.grains
-    rheo = grains.rheology
-    if rheo.kind == "coulomb":
-        return stepper.COULOMB, (float(np.tan(np.radians(rheo.friction_angle))), 0.0, 0.0,
-                                 0.0, 0.0)
-    i0 = rheo.inertial_number_scale(grains.diameter, grains.volume_fraction)
-    return stepper.MU_I, (rheo.mu1, rheo.mu2, i0, grains.diameter, grains.volume_fraction)
-
-
 def select_path(scene) -> LayerPath:
     """The single-medium path a scene needs (pure fluid: Eqs. 69–71; pure grains: 66–68)."""
     if needs_two_phase(scene):
         raise UnsupportedSceneError("initial: this scene needs the two-phase path")
     init = scene.initial
     if init.fluid_layer is not None:
-        n = scene.fluid.manning_n
-        law = stepper.MANNING if n > 0.0 else stepper.NO_FRICTION
-        return LayerPath("pure_fluid", "fluid_layer", law, (n, 0.0, 0.0, 0.0, 0.0), False, 1.0)
+        law, _ = bind_friction(FLUID_BED, scene.fluid)
+        return LayerPath("pure_fluid", "fluid_layer", law,
+                         (scene.fluid.manning_n, 0.0, 0.0, 0.0, 0.0), False, 1.0)
     law, params = grain_law(scene)
     return LayerPath("pure_grains", "grain_layer", law, params, True,
                      scene.grains.volume_fraction)
-
-
-class _Gauges:
-    """Station sampling buffers (flat arrays handed to the kernel)."""
-
-    def __init__(self, scene, grid: Grid1D):
-        g = scene.gauges
-        self.names = [s.name for s in g.stations] if g else []
-        self.x = np.array([s.x for s in g.stations]) if g else np.zeros(0)
-        if g:
-            end = scene.numerics.end_time
-            k = int(np.floor(end / g.interval * (1 + 1e-12)))
-            self.times = np.arange(k + 1) * g.interval
-        else:
-            self.times = np.zeros(0)
-        pos = (self.x - grid.x[0]) / grid.dx  # fractional interior index
-        left = np.clip(np.floor(pos), -1, grid.n - 1).astype(np.int64)
-        self.idx = left + grid.ng
-        self.wgt = pos - left
-        ns, nt = len(self.names), len(self.times)
-        self.h = np.zeros((ns, nt))
-        self.u = np.zeros((ns, nt))
-        self.scratch = [np.zeros(ns) for _ in range(4)]
-        self.next = 0
 
 
 class _LayerStepper:
@@ -130,7 +63,7 @@ class _LayerStepper:
         self.q[grid.interior] = self.h[grid.interior] * layer_init.velocity.evaluate(grid.x)
         self.work = [np.zeros(n_tot) for _ in range(12)]
         self.bad = np.zeros(2, dtype=np.int64)
-        self.gauges = _Gauges(scene, grid)
+        self.gauges = Gauges(scene, grid)
         self.stages = stepper.STAGES[integrator(scene)]
 
     @property
@@ -226,20 +159,6 @@ def stepper_for(scene):
     return _LayerStepper(scene, select_path(scene), Grid1D.from_scene(scene)), stepper.OK
 
 
-def finish_run(path, end, num, ok: int) -> RunResult:
-    """The RunResult of a finished loop (:class:`graflow.controller.LoopEnd`): a blown-up
-    run keeps its last good state; a run short of its end time used up max_steps."""
-    failure = None
-    times, states = end.times, end.states
-    if end.code != ok:
-        failure = path.diagnose(end.code, end.t)
-        if end.t > times[-1]:  # the state holds the last good state, at time t
-            times, states = [*times, float(end.t)], [*states, path.state()]
-    elif end.t < num.end_time:
-        raise max_steps_error(num, end.t)
-    return path.result(times, states, end.steps, end.wall_time, failure)
-
-
 def _layer_fields(path: LayerPath, grid: Grid1D, h_min: float, snapshots) -> dict:
     sl = grid.interior
     H = np.array([s[1][sl] for s in snapshots])
@@ -251,7 +170,7 @@ def _layer_fields(path: LayerPath, grid: Grid1D, h_min: float, snapshots) -> dic
             f"{path.layer}_{frac}": phi}
 
 
-def _gauge_fields(path: LayerPath, gauges: _Gauges, truncated: bool) -> dict:
+def _gauge_fields(path: LayerPath, gauges: Gauges, truncated: bool) -> dict:
     if not gauges.names:
         return {}
     k = gauges.next if truncated else gauges.h.shape[1]

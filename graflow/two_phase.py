@@ -9,10 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from graflow.binding import Gauges, finish_run, grain_law, integrator
 from graflow.grid import Grid1D
 from graflow.numerics import mixture_params as MP
 from graflow.numerics import mixture_stepper as ms
 from graflow.numerics import stepper
+from graflow.numerics.rows import (GEO_HOOP, GEO_INV_R, GEO_R_FACE, GEO_U_WALL, HF, HG, HS, HW,
+                                   N_GEO, QF, QG, QS, QW)
+from graflow.physics.laws import MIXTURE_BED, bind_friction
 from graflow.physics.mixture import KOZENY_CARMAN
 from graflow.result import FailureDiagnostic, RunResult
 
@@ -23,7 +27,6 @@ ROW_NAMES = ("grain_layer_thickness", "grain_layer_momentum", "fluid_layer_thick
 
 def parameters(scene) -> np.ndarray:
     """The flat parameter vector of the two-phase kernels."""
-    from graflow.solver import grain_law
 
     from graflow.schemas import Fluid, Grains
 
@@ -40,12 +43,9 @@ def parameters(scene) -> np.ndarray:
     law, params = grain_law(scene) if scene.grains else (stepper.COULOMB, (0.5, 0, 0, 0, 0))
     p[MP.GRAIN_LAW] = law
     p[MP.GRAIN_P0], p[MP.GRAIN_P1], p[MP.GRAIN_P2] = params[:3]
-    rheo = mix.rheology
-    if rheo.kind == "coulomb":
-        p[MP.MIX_LAW], p[MP.MIX_P0] = stepper.COULOMB, np.tan(np.radians(rheo.friction_angle))
-    else:
-        p[MP.MIX_LAW] = MP.MU_IV
-        p[MP.MIX_P0], p[MP.MIX_P1], p[MP.MIX_P2] = rheo.mu1, rheo.mu2, rheo.i0
+    law, params = bind_friction(MIXTURE_BED, mix.rheology)
+    p[MP.MIX_LAW] = law
+    p[[MP.MIX_P0, MP.MIX_P1, MP.MIX_P2][:len(params)]] = params
     p[MP.PHI_C], p[MP.K2], p[MP.K3], p[MP.K4] = (mix.critical_volume_fraction, mix.k2, mix.k3,
                                                  mix.k4)
     p[MP.PHI_MAX], p[MP.DILATANCY] = mix.max_volume_fraction, float(mix.dilatancy)
@@ -62,7 +62,7 @@ def initial_state(scene, grid: Grid1D) -> np.ndarray:
     """The 8-row stacked state at t = 0 (ghost cells left at zero)."""
     U = np.zeros((ms.ROWS, grid.n + 2 * grid.ng))
     sl, x, init = grid.interior, grid.x, scene.initial
-    for row, layer in ((0, init.grain_layer), (2, init.fluid_layer)):
+    for row, layer in ((HG, init.grain_layer), (HF, init.fluid_layer)):
         if layer is not None:
             U[row, sl] = layer.thickness.evaluate(x)
             U[row + 1, sl] = U[row, sl] * layer.velocity.evaluate(x)
@@ -70,10 +70,10 @@ def initial_state(scene, grid: Grid1D) -> np.ndarray:
     if m is not None:
         h = m.thickness.evaluate(x)
         phi = np.where(h > 0, m.solid_volume_fraction.evaluate(x), 0.0)
-        U[4, sl] = h * phi
-        U[5, sl] = U[4, sl] * m.grain_velocity.evaluate(x)
-        U[6, sl] = h - U[4, sl]
-        U[7, sl] = U[6, sl] * m.fluid_velocity.evaluate(x)
+        U[HS, sl] = h * phi
+        U[QS, sl] = U[HS, sl] * m.grain_velocity.evaluate(x)
+        U[HW, sl] = h - U[HS, sl]
+        U[QW, sl] = U[HW, sl] * m.fluid_velocity.evaluate(x)
     return U
 
 
@@ -83,21 +83,21 @@ def _velocity(h, q, h_min):
 
 def stack_fields(U: np.ndarray, h_min: float, phi_g: float) -> dict[str, np.ndarray]:
     """Output fields from stacked states U of shape (..., 8, n) (interior cells)."""
-    hg, hf, hs, hw = U[..., 0, :], U[..., 2, :], U[..., 4, :], U[..., 6, :]
+    hg, hf, hs, hw = U[..., HG, :], U[..., HF, :], U[..., HS, :], U[..., HW, :]
     hm = hs + hw
     with np.errstate(invalid="ignore", divide="ignore"):
         phi_s = np.where(hm > 0, hs / np.where(hm > 0, hm, 1.0), 0.0)
     return {
         "grain_layer_thickness": hg,
-        "grain_layer_velocity": _velocity(hg, U[..., 1, :], h_min),
+        "grain_layer_velocity": _velocity(hg, U[..., QG, :], h_min),
         "grain_layer_solid_volume_fraction": np.where(hg > h_min, phi_g, 0.0),
         "fluid_layer_thickness": hf,
-        "fluid_layer_velocity": _velocity(hf, U[..., 3, :], h_min),
+        "fluid_layer_velocity": _velocity(hf, U[..., QF, :], h_min),
         "fluid_layer_fluid_volume_fraction": np.where(hf > h_min, 1.0, 0.0),
         "mixture_layer_thickness": hm,
         "mixture_layer_solid_volume_fraction": phi_s,
-        "mixture_layer_grain_velocity": _velocity(hs, U[..., 5, :], h_min),
-        "mixture_layer_fluid_velocity": _velocity(hw, U[..., 7, :], h_min),
+        "mixture_layer_grain_velocity": _velocity(hs, U[..., QS, :], h_min),
+        "mixture_layer_fluid_velocity": _velocity(hw, U[..., QW, :], h_min),
     }
 
 
@@ -106,7 +106,6 @@ class TwoPhaseStepper:
     8-row stack with ghost cells, the gauges sample all 8 rows."""
 
     def __init__(self, scene):
-        from graflow.solver import _Gauges, integrator
 
         self.scene, self.num = scene, scene.numerics
         self.grid = grid = Grid1D.from_scene(scene)
@@ -114,12 +113,12 @@ class TwoPhaseStepper:
         self.U = initial_state(scene, grid)
         self.w = ms.work_arrays(self.U.shape[1])
         # edge weights, 1/r at cells, hoop weight, bed velocity (graflow.grid)
-        geo = np.zeros((4, self.U.shape[1] + 1))
-        geo[0], geo[1, :-1], geo[2, :-1], geo[3, :-1] = (grid.r_e, grid.inv_r_c, grid.hoop,
-                                                         grid.u_wall)
+        geo = np.zeros((N_GEO, self.U.shape[1] + 1))
+        geo[GEO_R_FACE], geo[GEO_INV_R, :-1], geo[GEO_HOOP, :-1], geo[GEO_U_WALL, :-1] = (
+            grid.r_e, grid.inv_r_c, grid.hoop, grid.u_wall)
         self.geo = geo
-        self.bad = np.zeros(3, dtype=np.int64)
-        self.gauges = _Gauges(scene, grid)
+        self.bad = np.zeros(3, dtype=np.int64)  # BAD_CELL, BAD_BUFFER, BAD_ROW
+        self.gauges = Gauges(scene, grid)
         self.g_out = np.zeros((ms.ROWS, len(self.gauges.names), len(self.gauges.times)))
         self.gs0, self.gs1 = (np.zeros((ms.ROWS, len(self.gauges.names))) for _ in range(2))
         self.stages = stepper.STAGES[integrator(scene)]
@@ -193,7 +192,6 @@ def run_two_phase(scene, progress=None, progress_interval: float = 0.25, *,
     """Run a scene through the two-phase path (see :func:`graflow.solver.run`); a
     single-medium scene too (the degeneracy tests compare the two paths)."""
     from graflow.controller import drive
-    from graflow.solver import finish_run
 
     path = TwoPhaseStepper(scene)
     end = drive(path, scene.numerics, ms.OK, progress, progress_interval, hooks)

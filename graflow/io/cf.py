@@ -26,7 +26,6 @@ import numpy as np
 import xarray as xr
 
 from graflow._version import __version__
-from graflow.io.netcdf import GAUGE_GROUP
 from graflow.result import RunResult
 from graflow.variables import (
     AUXILIARY_COORDINATES,
@@ -36,6 +35,9 @@ from graflow.variables import (
     TX,
     VARIABLES,
 )
+
+#: the NetCDF group of the gauge (station) time series
+GAUGE_GROUP = "gauges"
 
 CONVENTIONS = "CF-1.11"
 REFERENCES = (

@@ -37,11 +37,11 @@ try:
 except ImportError:  # pragma: no cover - not POSIX: no lock
     fcntl = None  # type: ignore[assignment]
 
+from graflow.io.cf import GAUGE_GROUP
 from graflow.variables import FILL_VALUE, VARIABLES
 
 ENGINE = "netcdf4"
 FORMAT = "NETCDF4"
-GAUGE_GROUP = "gauges"
 COMPLEVEL = 4
 
 

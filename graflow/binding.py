@@ -1,0 +1,94 @@
+"""What both solver paths take from a scene alike: which path and integrator it needs, the
+pure grains' friction law, the gauge stations, and the end of a run (a result, a blow-up or
+max_steps used up). :mod:`graflow.solver` (single medium) and :mod:`graflow.two_phase`
+import it; neither imports the other's internals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from graflow.grid import Grid1D
+from graflow.physics.laws import GRAIN_BED, bind_friction
+from graflow.result import RunResult
+
+
+class MaxStepsExceeded(RuntimeError):
+    """A run used up ``numerics.max_steps`` before its end time (``t``: the time reached)."""
+
+    def __init__(self, message: str, t: float, max_steps: int, end_time: float):
+        super().__init__(message)
+        self.t, self.max_steps, self.end_time = t, max_steps, end_time
+
+
+def max_steps_error(num, t: float) -> MaxStepsExceeded:
+    """The error of a run that used up ``numerics.max_steps`` before its end time."""
+    return MaxStepsExceeded(
+        f"numerics.max_steps = {num.max_steps} reached at t = {t:.6g} s before "
+        f"numerics.end_time = {num.end_time:.6g} s; raise numerics.max_steps",
+        float(t), int(num.max_steps), float(num.end_time))
+
+
+class UnsupportedSceneError(ValueError):
+    """The scene is valid but asks for physics this version of graflow does not have."""
+
+
+def needs_two_phase(scene) -> bool:
+    """A scene needs the two-phase path when it holds a mixture or both media."""
+    init = scene.initial
+    return init.mixture_layer is not None or (
+        init.grain_layer is not None and init.fluid_layer is not None)
+
+
+def integrator(scene) -> str:
+    """The time integrator a scene runs with: ``numerics.time_integrator``, where 'auto' is
+    'ssp_rk3' on the two-phase path and 'ssp_rk2' on the single-medium paths."""
+    name = scene.numerics.time_integrator
+    if name == "auto":
+        return "ssp_rk3" if needs_two_phase(scene) else "ssp_rk2"
+    return name
+
+
+def grain_law(scene) -> tuple[int, tuple[float, ...]]:
+    """Friction law code and its five kernel parameters (zero-padded) of the pure grains
+    (graflow.physics.laws.bind_friction in the grain-bed role)."""
+    code, params = bind_friction(GRAIN_BED, scene.grains.rheology, scene.grains)
+    return code, tuple(params) + (0.0,) * (5 - len(params))
+
+
+class Gauges:
+    """Station sampling buffers (flat arrays handed to the kernel)."""
+
+    def __init__(self, scene, grid: Grid1D):
+        g = scene.gauges
+        self.names = [s.name for s in g.stations] if g else []
+        self.x = np.array([s.x for s in g.stations]) if g else np.zeros(0)
+        if g:
+            end = scene.numerics.end_time
+            k = int(np.floor(end / g.interval * (1 + 1e-12)))
+            self.times = np.arange(k + 1) * g.interval
+        else:
+            self.times = np.zeros(0)
+        pos = (self.x - grid.x[0]) / grid.dx  # fractional interior index
+        left = np.clip(np.floor(pos), -1, grid.n - 1).astype(np.int64)
+        self.idx = left + grid.ng
+        self.wgt = pos - left
+        ns, nt = len(self.names), len(self.times)
+        self.h = np.zeros((ns, nt))
+        self.u = np.zeros((ns, nt))
+        self.scratch = [np.zeros(ns) for _ in range(4)]
+        self.next = 0
+
+
+def finish_run(path, end, num, ok: int) -> RunResult:
+    """The RunResult of a finished loop (:class:`graflow.controller.LoopEnd`): a blown-up
+    run keeps its last good state; a run short of its end time used up max_steps."""
+    failure = None
+    times, states = end.times, end.states
+    if end.code != ok:
+        failure = path.diagnose(end.code, end.t)
+        if end.t > times[-1]:  # the state holds the last good state, at time t
+            times, states = [*times, float(end.t)], [*states, path.state()]
+    elif end.t < num.end_time:
+        raise max_steps_error(num, end.t)
+    return path.result(times, states, end.steps, end.wall_time, failure)
