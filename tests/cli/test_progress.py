@@ -192,7 +192,10 @@ def test_tradeoff_progress_in_the_shared_style(fake_study, tmp_path, monkeypatch
     assert re.search(r"reference .*t = 0\.1 / 0\.1 s, 14 steps", err)
     assert re.search(r"timed runs .* 2/2", err) and re.search(r"plot and report .* 1/1", err)
     assert "[1/2]" not in err and "[2/2]" not in err  # the old echo style is gone
-    assert res.stdout == f"wrote {out} (report: {out / 'report.md'})\n"
+    # the summary: the timing noise (unknown when each setting is timed once), then the files
+    assert res.stdout.splitlines() == [
+        "timing: each setting timed once, the timing noise is unknown (--repeat K measures it)",
+        f"wrote {out} (report: {out / 'report.md'})"]
 
 
 def test_tradeoff_quiet_keeps_the_summary(fake_study, tmp_path):
@@ -200,7 +203,9 @@ def test_tradeoff_quiet_keeps_the_summary(fake_study, tmp_path):
     res = runner.invoke(app, ["tradeoff", str(SCENES / "dam_break_wet.yaml"), "-o", str(out),
                               "--cells", "50,100", "-q"])
     assert res.exit_code == 0, res.output
-    assert res.stderr == "" and res.stdout == f"wrote {out} (report: {out / 'report.md'})\n"
+    assert res.stderr == ""  # -q keeps the summary only
+    assert res.stdout.splitlines()[-1] == f"wrote {out} (report: {out / 'report.md'})"
+    assert res.stdout.startswith("timing: ")
 
 
 # -- the cache check itself -----------------------------------------------------------------
