@@ -107,14 +107,26 @@ def _check_output(out: Path, scene: Path) -> None:
                      f"({exc.strerror or exc})", EXIT_BAD_INPUT) from None
 
 
-def _failed_output(out: Path) -> Path:
-    """Where a failed run writes when ``out`` already holds a file: next to it."""
-    candidate = out.with_name(f"{out.stem}.failed{out.suffix}")
+def _beside(out: Path, tag: str) -> Path:
+    """``OUT.<tag>.nc`` next to ``out`` (``OUT.<tag>-k.nc`` where that name is taken by
+    something that is not a file)."""
+    candidate = out.with_name(f"{out.stem}.{tag}{out.suffix}")
     k = 1
     while candidate.exists() and not candidate.is_file():
-        candidate = out.with_name(f"{out.stem}.failed-{k}{out.suffix}")
+        candidate = out.with_name(f"{out.stem}.{tag}-{k}{out.suffix}")
         k += 1
     return candidate
+
+
+def _failed_output(out: Path) -> Path:
+    """Where a failed run writes when ``out`` already holds a file: next to it."""
+    return _beside(out, "failed")
+
+
+def _io_error(exc: OSError) -> typer.Exit:
+    """One line naming the path and the operating system's reason, exit :data:`EXIT_IO`."""
+    where = exc.filename if exc.filename is not None else "output"
+    return _error(f"cannot write {str(where)!r}: {exc.strerror or exc}", EXIT_IO)
 
 
 def _internal_error(exc: BaseException) -> typer.Exit:
@@ -186,12 +198,7 @@ def _end_interrupted(code: int) -> None:
 
 def _partial_output(out: Path) -> Path:
     """Where a run writes as it goes while ``out`` holds an earlier file: next to it."""
-    candidate = out.with_name(f"{out.stem}.partial{out.suffix}")
-    k = 1
-    while candidate.exists() and not candidate.is_file():
-        candidate = out.with_name(f"{out.stem}.partial-{k}{out.suffix}")
-        k += 1
-    return candidate
+    return _beside(out, "partial")
 
 
 #: (time, x) variables of the output of a path, and rows of its stepper state (an upper
@@ -659,6 +666,12 @@ def experiment(
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     except SchedulerUnreachable as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
+    except OSError as exc:
+        raise _io_error(exc) from None
+    except (typer.Exit, typer.Abort):
+        raise
+    except Exception as exc:  # noqa: BLE001 - every failure is a clear exit, never a traceback
+        raise _internal_error(exc) from None
     failed = campaign.failed_runs(directory)
     if failed:
         typer.echo(f"runs that failed or whose output is incomplete: {', '.join(failed)}",
@@ -890,8 +903,14 @@ def tradeoff(
                 reference_progress=display.run_callback("reference"))
     except study.TradeoffInputError as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
+    except OSError as exc:
+        raise _io_error(exc) from None
+    except (typer.Exit, typer.Abort):
+        raise
     except RuntimeError as exc:
         raise _error(str(exc), EXIT_RUN_FAILED) from None
+    except Exception as exc:  # noqa: BLE001 - every failure is a clear exit, never a traceback
+        raise _internal_error(exc) from None
     rec = summary["recommendation"]
     if target_error is not None:
         if rec is None:
