@@ -681,6 +681,15 @@ def experiment(
     typer.echo(f"wrote {directory} (report: {directory / 'report.md'})")
 
 
+#: the cluster options of sweep and calibrate
+_ClusterWorkers = Annotated[Optional[int], typer.Option(  # noqa: UP007
+    "--workers", "-w", help="Worker processes of the local dask cluster (0: run in this "
+                            "process).", show_default="one per core", min=0)]
+_Scheduler = Annotated[Optional[str], typer.Option(  # noqa: UP007
+    "--scheduler", help="Address of a running dask scheduler to submit to.",
+    show_default="$GRAFLOW_SCHEDULER, else a local cluster")]
+
+
 @app.command()
 def sweep(
     spec: Annotated[Path, typer.Argument(help="Sweep spec file (YAML, TOML or JSON; "
@@ -689,12 +698,8 @@ def sweep(
         "--output", "-o", help="Output NetCDF file (its members' results are kept in "
                                "OUT.store next to it).",
         show_default="SPEC with suffix .nc")] = None,
-    workers: Annotated[Optional[int], typer.Option(  # noqa: UP007
-        "--workers", "-w", help="Worker processes of the local dask cluster (0: run in "
-                                "this process).", show_default="one per core", min=0)] = None,
-    scheduler: Annotated[Optional[str], typer.Option(  # noqa: UP007
-        "--scheduler", help="Address of a running dask scheduler to submit to.",
-        show_default="$GRAFLOW_SCHEDULER, else a local cluster")] = None,
+    workers: _ClusterWorkers = None,
+    scheduler: _Scheduler = None,
     retry_failed: Annotated[bool, typer.Option(
         "--retry-failed", help="Rerun the members recorded as failed or blown up.")] = False,
     quiet: Annotated[bool, typer.Option(
@@ -769,12 +774,8 @@ def calibrate(
     test_runs: Annotated[Optional[str], typer.Option(  # noqa: UP007
         "--test-runs", help="Comma-separated runs scored with the fitted values, not "
                             "fitted (default: the spec's).")] = None,
-    workers: Annotated[Optional[int], typer.Option(  # noqa: UP007
-        "--workers", "-w", help="Worker processes of the local dask cluster (0: run in "
-                                "this process).", show_default="one per core", min=0)] = None,
-    scheduler: Annotated[Optional[str], typer.Option(  # noqa: UP007
-        "--scheduler", help="Address of a running dask scheduler to submit to.",
-        show_default="$GRAFLOW_SCHEDULER, else a local cluster")] = None,
+    workers: _ClusterWorkers = None,
+    scheduler: _Scheduler = None,
     quiet: Annotated[bool, typer.Option(
         "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
 ) -> None:
