@@ -2,12 +2,19 @@
 
 Problem: shallow water on x in [-1, 1] m, h = 1 m for x < 0 and 0.1 m for x >= 0, at rest,
 outflow boundaries, g = 9.81 m s-2, frictionless, t_end = 0.15 s. Error metric (both codes,
-one function): L1(h) = mean over cells of |h - h_exact| at t_end, in m, with h_exact the exact
-Stoker solution (tests/verification/exact.py, constants solved to machine precision) sampled
-at the cell centres. NB: this is half the integral ∫|h - h_exact| dx over the 2 m domain that
-tests/verification/test_dam_breaks.py uses.
+one function): L1(h) = mean over cells of |h - <h_exact>| at t_end, in m, with <h_exact> the
+exact Stoker solution's average over each cell (tests/verification/exact.py, constants solved
+to machine precision; each cell split at the fan's head and tail and at the shock, each piece,
+constant or quadratic in x, integrated by 3-point Gauss: exact to round-off). The cell-centre
+sample of earlier versions is kept as ``l1_centres_m``: it compares a cell average with a point
+value, which differs from the cell's exact average by up to the jump in the cell holding the
+shock and by O(dx²) in the fan. NB: L1 is half the integral
+∫|h - h_exact| dx over the 2 m domain that tests/verification/test_dam_breaks.py uses.
 
-Cost: wall time of the solve only, best of ``--repeat`` runs after an untimed warm-up (numba
+Cost: wall time of the solve only, best of ``--repeat`` clean runs: a run during which other
+processes used more than 5 % of a core (/proc/stat busy time minus the benchmark's own and
+the PyClaw worker's process time) is dropped and another round is made, at most
+``--max-rounds``; each row records how many runs were clean. After an untimed warm-up (numba
 compilation, module loading): graflow ``RunResult.wall_time`` (the whole ``run()``, outputs at
 0 and t_end only), PyClaw ``Controller.run()`` without output (building the grid, state and
 solver objects excluded; its internal solver setup on the first step included). The repeats
@@ -20,13 +27,16 @@ defaults). graflow: central-upwind / generalised minmod θ / SSP-RK2 with the se
 Cost at equal accuracy: log(wall) is interpolated linearly in log(L1) along each curve and
 wall_graflow / wall_pyclaw is given at PyClaw's L1 values that both curves cover (and 6.1e-5).
 Ritter's dry-bed dam break (h = 0 for x >= 0) is run once per code/setting at N = 1000.
+Start-up apart from the solves (``startup``): graflow's first run in a fresh process with an
+empty numba cache (compilation) and with the cache written, and PyClaw's worker start (import
+and first run).
 
 PyClaw lives in its own virtualenv, /work/pyclaw-venv (``python -m venv``; ``pip install numpy
 meson-python meson ninja``; ``PATH=/work/pyclaw-venv/bin:$PATH pip install
 --no-build-isolation clawpack``, which builds the Fortran with gfortran); it runs here as a
 ``--worker`` subprocess in a temporary directory (PyClaw writes pyclaw.log to its cwd).
 
-    /work/venv/bin/python workflows/pyclaw_stoker.py [--sizes 250 500 ... 20000] [--repeat 3]
+    python workflows/pyclaw_stoker.py [--sizes 250 500 ... 20000] [--repeat 3] [--max-rounds 12]
         [--pyclaw-python /work/pyclaw-venv/bin/python] [--out workflows/results/pyclaw_stoker.json]
 
 Writes the JSON (every run, settings, versions, ratios) and a PNG next to it (same stem).
@@ -86,6 +96,7 @@ def pyclaw_worker() -> None:
             error = f"{type(exc).__name__}: {exc}"
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         return {"x": x.tolist(), "h": claw.solution.state.q[0].tolist(), "wall": wall, "cpu": cpu,
+                "worker_cpu": cpu,
                 "error": error, "steps": int(solver.status["numsteps"]),
                 "t": float(claw.solution.t),
                 "cflmax": float(solver.status["cflmax"]), "cells": n,
@@ -149,10 +160,51 @@ def exact_h(x, hr: float):
     return stoker(np.asarray(x), T_END, 1.0, hr, G, *stoker_state(1.0, hr, G))
 
 
+def breakpoints(hr: float) -> list[float]:
+    """Where the exact solution at T_END changes form: the head and tail of the rarefaction
+    fan and the shock (Stoker) or the dry front (Ritter). Between them h is constant or
+    quadratic in x."""
+    sys.path.insert(0, str(ROOT))
+    from tests.verification.exact import stoker_state
+
+    c0 = np.sqrt(G * 1.0)
+    if hr == 0.0:
+        return [-c0 * T_END, 2.0 * c0 * T_END]
+    hm, um, shock = stoker_state(1.0, hr, G)
+    return [-c0 * T_END, (um - np.sqrt(G * hm)) * T_END, shock * T_END]
+
+
+# 3-point Gauss-Legendre on [0, 1]: exact for polynomials of degree 5
+_GL_X = 0.5 + 0.5 * np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)])
+_GL_W = np.array([5.0, 8.0, 5.0]) / 18.0
+
+
+def exact_cell_averages(centres, hr: float) -> np.ndarray:
+    """The exact solution's mean over each cell (uniform cells around ``centres``), exact to
+    round-off: each cell is split at the breakpoints it contains and each piece (constant
+    or quadratic in x) integrated by 3-point Gauss-Legendre."""
+    x = np.asarray(centres, dtype=float)
+    dx = (x[-1] - x[0]) / (len(x) - 1)
+    lo, hi = x - 0.5 * dx, x + 0.5 * dx
+    out = (exact_h(lo[:, None] + dx * _GL_X, hr) * _GL_W).sum(axis=1)
+    for b in breakpoints(hr):
+        for j in np.nonzero((lo < b) & (b < hi))[0]:
+            cuts = sorted({lo[j], hi[j], *(c for c in breakpoints(hr) if lo[j] < c < hi[j])})
+            total = 0.0
+            for a, c in zip(cuts[:-1], cuts[1:]):
+                total += (c - a) * float((exact_h(a + (c - a) * _GL_X, hr) * _GL_W).sum())
+            out[j] = total / dx
+    return out
+
+
 def finish(row: dict, hr: float, stages: int) -> dict:
     """L1(h) (the same function for both codes) and per-cell costs; drops the arrays."""
     h = np.asarray(row.pop("h"), dtype=float)
-    row["l1_m"] = float(np.mean(np.abs(h - exact_h(row.pop("x"), hr))))
+    x = row.pop("x")
+    # the metric the issue asks for: against the exact cell averages; the cell-centre
+    # sample too (the metric of earlier versions of this benchmark)
+    row["l1_m"] = float(np.mean(np.abs(h - exact_cell_averages(x, hr))))
+    row["l1_centres_m"] = float(np.mean(np.abs(h - exact_h(x, hr))))
     row["nan_cells"] = int(np.count_nonzero(~np.isfinite(h)))
     steps = max(row["steps"], 1)
     row["ns_per_cell_step"] = row["wall"] / (steps * row["cells"]) * 1e9
@@ -160,24 +212,89 @@ def finish(row: dict, hr: float, stages: int) -> dict:
     return row
 
 
-def measure(pyclaw: PyClaw, hr: float, sizes, repeat: int) -> dict:
-    """Best-of-``repeat`` (by wall time) rows per code/setting, the repeats interleaved."""
+_CLK = os.sysconf("SC_CLK_TCK")
+
+
+def _busy_s() -> float:
+    """CPU seconds all processes have used (/proc/stat: user, nice, system, irq, softirq,
+    steal)."""
+    with open("/proc/stat") as fh:
+        v = [int(x) for x in fh.readline().split()[1:9]]
+    return (v[0] + v[1] + v[2] + v[5] + v[6] + v[7]) / _CLK
+
+
+def timed(job, n: int) -> dict:
+    """One run of ``job(n)`` with the CPU time other processes used meanwhile: the machine's
+    busy time minus this process's and the PyClaw worker's own (the row's ``cpu``)."""
+    b0, c0 = _busy_s(), time.process_time()
+    row = job(n)
+    own = time.process_time() - c0
+    if "worker_cpu" in row:  # the PyClaw worker's process time, measured inside it
+        own += row.pop("worker_cpu")
+    row["foreign_cpu_s"] = max(0.0, _busy_s() - b0 - own)
+    return row
+
+
+def is_clean(row: dict) -> bool:
+    """Other processes used less than 5 % of a core during the run (+ 2 jiffies of
+    /proc/stat resolution)."""
+    return row["foreign_cpu_s"] < 0.05 * row["wall"] + 2.0 / _CLK
+
+
+def measure(pyclaw: PyClaw, hr: float, sizes, repeat: int, max_rounds: int) -> dict:
+    """Best (by wall time) of ``repeat`` clean runs per code/setting and size, the rounds
+    interleaved over the codes; a run during which other processes used the CPU is dropped
+    and another round is made, up to ``max_rounds``; where fewer than ``repeat`` clean runs
+    were had, the best clean one counts (``clean_runs`` says how many) or, with none, the
+    best of all (``contaminated`` true)."""
     jobs = {k: (lambda n, lim=lim: pyclaw.run(n, hr, lim), 1) for k, lim in PYCLAW.items()}
     jobs.update({k: (lambda n, s=s: run_graflow(n, hr, *s), 2) for k, s in GRAFLOW.items()})
     curves = {k: [] for k in jobs}
     for n in sizes:
         runs = {k: [] for k in jobs}
-        for _ in range(repeat):
-            for k, (job, _stages) in jobs.items():
-                runs[k].append(job(n))
+        for _ in range(max_rounds):
+            todo = [k for k in jobs if sum(map(is_clean, runs[k])) < repeat]
+            if not todo:
+                break
+            for k in todo:
+                runs[k].append(timed(jobs[k][0], n))
         for k, rs in runs.items():
-            best = dict(min(rs, key=lambda r: r["wall"]), walls=[r["wall"] for r in rs],
-                        cpu=min(r["cpu"] for r in rs))
+            good = [r for r in rs if is_clean(r)]
+            pool = good or rs
+            best = dict(min(pool, key=lambda r: r["wall"]), walls=[r["wall"] for r in rs],
+                        foreign_cpu=[r["foreign_cpu_s"] for r in rs], clean_runs=len(good),
+                        contaminated=not good, cpu=min(r["cpu"] for r in pool))
             curves[k].append(r := finish(best, hr, jobs[k][1]))
-            print(f"hr={hr} {k:28s} N={n:6d} L1={r['l1_m']:.3e} m wall={r['wall']:.4f} s steps="
-                  f"{r['steps']:6d} {r['ns_per_cell_step']:5.1f} ns/cell-step NaN={r['nan_cells']}"
-                  f" status={r.get('status', 'n/a')} error={r['error']}", flush=True)
+            print(f"hr={hr} {k:28s} N={n:6d} L1={r['l1_m']:.3e} m wall={r['wall']:.4f} s "
+                  f"clean {len(good)}/{len(rs)} steps={r['steps']:6d} "
+                  f"{r['ns_per_cell_step']:5.1f} ns/cell-step NaN={r['nan_cells']} "
+                  f"status={r.get('status', 'n/a')} error={r['error']}", flush=True)
     return curves
+
+
+def startup_times(pyclaw_python: str) -> dict:
+    """First-run costs apart from the solves: graflow's numba compilation (a fresh process
+    with an empty numba cache, then one that loads the cache) and PyClaw's import and first
+    run (a fresh worker), each the wall time of a 100-cell Stoker run in a new process."""
+    code = ("import sys, time; sys.path.insert(0, sys.argv[1]); t0 = time.perf_counter(); "
+            "import pyclaw_stoker as p; p.run_graflow(100, 0.1, 0.4, 1.3); "
+            "print(time.perf_counter() - t0)")
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("graflow_cold_cache_s", "graflow_warm_cache_s"):
+            t0 = time.perf_counter()
+            res = subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent)],
+                                 env=env, capture_output=True, text=True)
+            out[label] = time.perf_counter() - t0 if res.returncode == 0 else None
+            out[label.replace("_s", "_in_process_s")] = (
+                float(res.stdout.split()[-1]) if res.returncode == 0 else None)
+    t0 = time.perf_counter()
+    worker = PyClaw(pyclaw_python)
+    worker.run(100, 0.1, "MC")
+    out["pyclaw_worker_start_and_first_run_s"] = time.perf_counter() - t0
+    worker.close()
+    return out
 
 
 def cost_ratio(code: list[dict], ref: list[dict], l1: float, key: str = "wall") -> float | None:
@@ -244,7 +361,10 @@ def provenance() -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", nargs="+", type=int, default=list(SIZES))
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="clean runs per code, setting and size (best counts)")
+    parser.add_argument("--max-rounds", type=int, default=12,
+                        help="rounds of runs at most per size, to get --repeat clean ones")
     parser.add_argument("--pyclaw-python", default=os.environ.get(
         "PYCLAW_PYTHON", "/work/pyclaw-venv/bin/python"))
     parser.add_argument("--out", type=Path,
@@ -257,9 +377,11 @@ def main() -> None:
     for cr, th in GRAFLOW.values():
         run_graflow(100, 0.1, cr, th)  # numba compilation
     pyclaw = PyClaw(args.pyclaw_python)
-    curves = measure(pyclaw, 0.1, args.sizes, args.repeat)
-    ritter = {k: rows[0] for k, rows in measure(pyclaw, 0.0, [1000], 1).items()}
+    curves = measure(pyclaw, 0.1, args.sizes, args.repeat, args.max_rounds)
+    ritter = {k: rows[0] for k, rows in measure(pyclaw, 0.0, [1000], 1, 3).items()}
     pyclaw.close()
+    startup = startup_times(args.pyclaw_python)
+    print("start-up:", {k: round(v, 2) for k, v in startup.items() if v is not None})
     levels = {ref: sorted({TARGET_L1, *(r["l1_m"] for r in curves[ref])}) for ref in PYCLAW}
     ratios = {f"{key}/{ref}": {label: {f"{l1:.4g}": cost_ratio(curves[label], curves[ref], l1, key)
                                        for l1 in levels[ref]} for label in GRAFLOW}
@@ -271,9 +393,15 @@ def main() -> None:
                 pyclaw_numpy=curves["pyclaw_roe_mc"][0]["numpy"])
     out = {"problem": "Stoker dam break, h = 1 m (x < 0) | 0.1 m, at rest, x in [-1, 1] m, "
                       f"outflow, g = {G} m s-2, frictionless, t_end = {T_END} s",
-           "metric": "L1(h) = mean over cells of |h - h_exact| at t_end, m (exact at cell centres)",
-           "timing": f"best of {args.repeat} interleaved runs after a warm-up; solve only "
-                     "(graflow RunResult.wall_time, PyClaw Controller.run()); cpu = process time",
+           "metric": "L1(h) = mean over cells of |h - <h_exact>| at t_end, m, against the exact "
+                     "cell averages (exact_cell_averages: each cell split at the fan and shock, "
+                     "3-point Gauss on each piece); l1_centres_m: against the exact solution at "
+                     "the cell centres",
+           "timing": f"best of {args.repeat} clean interleaved runs after a warm-up (a run is "
+                     "clean when other processes used < 5 % of a core meanwhile, /proc/stat; "
+                     f"at most {args.max_rounds} rounds); solve only (graflow RunResult."
+                     "wall_time, PyClaw Controller.run()); cpu = process time",
+           "startup": startup,
            "settings": {"pyclaw": {k: "ClawSolver1D classic, order 2, Fortran kernel, shallow_roe_"
                                       f"with_efix_1D, limiter {v}, cfl_desired 0.9, cfl_max 1.0"
                                    for k, v in PYCLAW.items()},
