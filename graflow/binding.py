@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from graflow.grid import Grid1D
-from graflow.physics.laws import GRAIN_BED, bind_friction
+from graflow.numerics.records import BedGeometry, LayerFriction
+from graflow.physics.laws import BY_CODE, GRAIN_BED, bind_friction
 from graflow.result import RunResult
 
 
@@ -54,6 +55,24 @@ def grain_law(scene) -> tuple[int, tuple[float, ...]]:
     (graflow.physics.laws.bind_friction in the grain-bed role)."""
     code, params = bind_friction(GRAIN_BED, scene.grains.rheology, scene.grains)
     return code, tuple(params) + (0.0,) * (5 - len(params))
+
+
+def layer_friction(code: int, params) -> LayerFriction:
+    """The kernels' friction record of law ``code`` with its bound ``params`` (in the
+    registry's order, FRICTION_LAWS[kind].parameters): each parameter in the field of its
+    name, every other field 0."""
+    names = [par.name for par in BY_CODE[code].parameters]
+    values = dict.fromkeys(LayerFriction._fields[1:], 0.0)
+    for name, value in zip(names, params):
+        values[name] = float(value)
+    return LayerFriction(int(code), **values)
+
+
+def bed_geometry(grid: Grid1D) -> BedGeometry:
+    """The kernels' geometry record of ``grid``."""
+    return BedGeometry(grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, grid.r_e, grid.inv_r_c,
+                       grid.hoop, grid.u_wall, grid.wall_offset_left, grid.wall_offset_right,
+                       int(grid.left), int(grid.right), float(grid.dx))
 
 
 class Gauges:

@@ -856,13 +856,19 @@ def tradeoff(
     repeat: Annotated[int, typer.Option(
         "--repeat", help="Time each setting this many times: its wall time is the fastest, "
                          "the gap to the second fastest is its timing noise.")] = 3,
+    scheduler: Annotated[Optional[str], typer.Option(  # noqa: UP007
+        "--scheduler", help="Address of a running dask scheduler to run the (untimed) "
+                            "reference on; the timed runs stay in this process.",
+        show_default="this process")] = None,
     quiet: Annotated[bool, typer.Option(
         "--quiet", "-q", help="No progress display (the final summary is still printed).")] = False,
 ) -> None:
-    """Measure the speed–accuracy trade of a case over cells × Courant × θ × integrator."""
+    """Measure the speed–accuracy trade of a case over cells × Courant × θ × integrator
+    (resumable: the runs and timings are kept in OUT/store)."""
     from pydantic import ValidationError
 
     from graflow import tradeoff as study
+    from graflow.sweep.engine import SchedulerUnreachable
 
     knobs = {"courant": _floats(courant, "--courant"),
              "limiter_theta": _floats(theta, "--theta"),
@@ -901,8 +907,9 @@ def tradeoff(
                 reference_courant=reference_courant,
                 reference_integrator=reference_integrator, metric=metric,
                 target_error=target_error, repeat=repeat, progress=progress,
-                reference_progress=display.run_callback("reference"))
-    except study.TradeoffInputError as exc:
+                reference_progress=display.run_callback("reference"), scheduler=scheduler,
+                note=display.note)
+    except (study.TradeoffInputError, SchedulerUnreachable) as exc:
         raise _error(str(exc), EXIT_BAD_INPUT) from None
     except OSError as exc:
         raise _io_error(exc) from None
@@ -933,6 +940,11 @@ def tradeoff(
     else:
         typer.echo("timing: each setting timed once, the timing noise is unknown "
                    "(--repeat K measures it)")
+    store = summary.get("store") or {}
+    if store.get("settings_reused"):
+        typer.echo(f"resumed: {store['settings_reused']} of {store['settings']} settings "
+                   f"and their timings read from {store['path']}; {store['settings_run']} "
+                   "run and timed now")
     typer.echo(f"wrote {directory} (report: {directory / 'report.md'})")
 
 

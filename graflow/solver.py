@@ -15,8 +15,9 @@ import numpy as np
 from graflow.grid import Grid1D
 from graflow.numerics import stepper
 from graflow.binding import (Gauges, MaxStepsExceeded, UnsupportedSceneError,  # noqa: F401
-                             finish_run, grain_law, integrator, max_steps_error,
-                             needs_two_phase)
+                             bed_geometry, finish_run, grain_law, integrator,
+                             layer_friction, max_steps_error, needs_two_phase)
+from graflow.numerics.records import LayerGauges, LayerScheme, LayerState, LayerWork
 from graflow.physics.laws import FLUID_BED, bind_friction
 from graflow.result import FailureDiagnostic, RunResult
 
@@ -65,21 +66,25 @@ class _LayerStepper:
         self.bad = np.zeros(2, dtype=np.int64)
         self.gauges = Gauges(scene, grid)
         self.stages = stepper.STAGES[integrator(scene)]
+        # the kernel's records (graflow.numerics.records), built once per run: they hold
+        # the arrays above, so that the kernel works in place on them
+        num, g = self.num, self.gauges
+        self.records = (
+            LayerState(self.h, self.q), LayerWork(*self.work, self.bad), bed_geometry(grid),
+            layer_friction(path.law, path.params),
+            LayerScheme(float(num.limiter_theta), float(num.courant), float(num.h_min),
+                        float(num.gravity), bool(path.static_faces), int(self.stages),
+                        int(num.max_step_halvings)),
+            LayerGauges(g.idx, g.wgt, g.times, g.h, g.u, *g.scratch))
 
     @property
     def gauge_next(self) -> int:
         return self.gauges.next
 
     def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
-        grid, num, path, gauges, h, q = self.grid, self.num, self.path, self.gauges, self.h, self.q
-        t, k, code, gauges.next = stepper.advance(
-            h, q, *self.work, grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c,
-            grid.wall_offset_left, grid.wall_offset_right, grid.r_e, grid.inv_r_c,
-            grid.hoop, grid.u_wall, grid.left, grid.right, grid.dx, num.limiter_theta,
-            num.courant, num.h_min, num.gravity, path.law, *path.params,
-            path.static_faces, self.stages, num.max_step_halvings, t, t_end, max_steps,
-            gauges.idx, gauges.wgt, gauges.times, gauges.next, gauges.h, gauges.u,
-            *gauges.scratch, self.bad)
+        gauges = self.gauges
+        t, k, code, gauges.next = stepper.advance(*self.records, t, t_end, max_steps,
+                                                  gauges.next)
         return t, k, code
 
     def state(self) -> np.ndarray:

@@ -39,54 +39,75 @@ STAGES = {"forward_euler": 1, "ssp_rk2": 2, "ssp_rk3": 3}  # numerics.time_integ
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _friction(law, u_star, h, dt, normal, g, h_min, k, p0, p1, p2, p3, p4):
+def _friction(fr, u_star, h, dt, normal, h_min, k):
+    """The basal friction step of law ``fr.law`` over dt on the velocity u* relative to the
+    bed (Manning Eq. 71 with its k; Coulomb Eqs. 68, 106–107; μ(I) Eqs. 81–83, 106–107);
+    NaN for a code the registry does not hold (graflow.physics.laws binds only those)."""
+    law = fr.law
     if law == MANNING:
         return manning_velocity(u_star, dt, k)
     if law == COULOMB:
-        return coulomb_velocity(u_star, dt, normal, p0)
+        return coulomb_velocity(u_star, dt, normal, fr.tan_delta)
     if law == MU_I:
-        return mu_i_velocity(u_star, h, dt, normal, p0, p1, p2, p3, p4, h_min)
+        return mu_i_velocity(u_star, h, dt, normal, fr.mu1, fr.mu2, fr.i0, fr.diameter,
+                             fr.volume_fraction, h_min)
     if law == NO_FRICTION:
         return u_star
-    return math.nan  # not a registered code (graflow.physics.laws binds only those)
+    return math.nan
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _euler_cell(h, q, j, lam, dt, Hh, Hq, geo, neg_tol):
+    """The forward-Euler stage value (h^e, q^e) of cell j: the flux difference with the
+    axisymmetric face weights and the gravity source g sinζ h plus the hoop pressure
+    source (Eqs. 66–71); a thickness within round-off below 0 becomes 0 (a drying front)."""
+    r_e, inv_r = geo.r_e, geo.inv_r_c[j]
+    he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r
+    qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r
+          + dt * geo.gs_c[j] * h[j] + dt * geo.hoop[j] * 0.5 * geo.gc_c[j] * h[j] * h[j])
+    if he < 0.0 and he > neg_tol:
+        he = 0.0  # round-off at a drying front
+    return he, qe
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _check_cell(code, j, he, hn, qn, neg_tol, h_out, bad):
+    """The failure code after cell j (the first failure counts): a stage value below
+    round-off (its value replaces the result in h_out), a negative or NaN combined thickness,
+    a non-finite momentum; the cell goes to ``bad[BAD_CELL]``."""
+    if code == OK:
+        if he < neg_tol:  # a stage value below round-off: positivity lost
+            code = NEGATIVE_THICKNESS
+            bad[BAD_CELL] = j - NG
+            h_out[j] = he
+        elif not hn >= 0.0:
+            code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
+            bad[BAD_CELL] = j - NG
+        elif qn != qn or abs(qn) == math.inf:
+            code = NAN_MOMENTUM
+            bad[BAD_CELL] = j - NG
+    return code
 
 
 @njit(cache=True, error_model="numpy")
-def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                         inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h_out,
-                         q_out, kf, bad):
+def _update_frictionless(h, q, h0, q0, a0, a1, dt, Hh, Hq, geo, sch, h_out, q_out, bad):
     """:func:`update` without friction (no velocity division: a separate loop, so that
-    LLVM vectorises both). Its lines repeat update's on purpose: branching on the law inside
-    one loop measured slower (Coulomb 74 → 48 M cell-updates/s)."""
+    LLVM vectorises both; branching on the law inside one loop measured slower, Coulomb
+    74 → 48 M cell-updates/s)."""
     ng = NG
     n = h.shape[0] - 2 * ng
-    lam = dt / dx
-    dt_f = a1 * dt
-    neg_tol = -1e-9 * h_min
+    lam = dt / geo.dx
+    neg_tol = -1e-9 * sch.h_min
     code = OK
     for j in range(ng, ng + n):
-        he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
-        qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r_c[j]
-              + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
-        if he < 0.0 and he > neg_tol:
-            he = 0.0  # round-off at a drying front
+        he, qe = _euler_cell(h, q, j, lam, dt, Hh, Hq, geo, neg_tol)
         hn = a0 * h0[j] + a1 * he
         qn = a0 * q0[j] + a1 * qe
         if not hn > 0.0:
             qn = 0.0  # no momentum without mass (what the friction step gives)
         h_out[j] = hn
         q_out[j] = qn
-        if code == OK:
-            if he < neg_tol:  # a stage value below round-off: positivity lost
-                code = NEGATIVE_THICKNESS
-                bad[BAD_CELL] = j - ng
-                h_out[j] = he
-            elif not hn >= 0.0:
-                code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
-                bad[BAD_CELL] = j - ng
-            elif qn != qn or abs(qn) == math.inf:
-                code = NAN_MOMENTUM
-                bad[BAD_CELL] = j - ng
+        code = _check_cell(code, j, he, hn, qn, neg_tol, h_out, bad)
     return code
 
 
@@ -124,83 +145,78 @@ def occupied_range(h, h0, ng, n):
     return cells_around(min(a, a0), max(b, b0), ng, n)
 
 
-@njit(cache=True, error_model="numpy")
-def update(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c, hoop,
-           u_wall, h_min, g, law, p0, p1, p2, p3, p4, h_out, q_out, kf, bad, drain, Hd, Hqd):
-    """One stage: U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells.
-
-    L is the flux difference plus the gravity source g sinζ h (Eqs. 68, 71); F_τ the
-    implicit friction step over τ, applied to the combined stage value: over Δt after the
-    first stage, over Δt/2 after the second. Friction is thus L-stable (no part of an
-    unrelaxed state survives the Heun average: stopped grains are at rest, steady flows are
-    fixed points) and the hyperbolic part keeps SSP-RK2. Manning's k(h) is evaluated once
-    per step, at the first stage's thickness (``kf``), and reused in the second. Returns a
-    failure code and writes the first offending cell into ``bad[BAD_CELL]``. With ``drain`` (a
-    fluid on a slope, whose shoreline cells are reconstructed as lakes at rest) the fluxes
-    are first limited by the draining time step of the cells they leave
-    (:func:`graflow.numerics.well_balance.drained_fluxes`, into the scratch Hd, Hqd; 1, or
-    2 on a periodic domain; 0: none).
-    """
-    if drain > 0:
-        drained_fluxes(h, Hh, Hq, dt, dx, drain == 2, Hd, Hqd)
-        Hh = Hd
-        Hq = Hqd
-    if law == NO_FRICTION:
-        return _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c,
-                                    r_e, inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2,
-                                    p3, p4, h_out, q_out, kf, bad)
+@njit(cache=True, inline="always", error_model="numpy")
+def _zero_outside(j0, j1, a0, h_out, q_out, kf, fr, sch):
+    """The interior cells outside [j0, j1) (farther than one cell from any thickness of h
+    or h0): no flux reaches them, their result is zero and, in the first stage, Manning's k
+    that of h_min, exactly what the cell loop gives them (a dry bed ahead of a front is not
+    visited)."""
     ng = NG
-    n = h.shape[0] - 2 * ng
-    lam = dt / dx
-    dt_f = a1 * dt
-    neg_tol = -1e-9 * h_min
-    code = OK
-    # cells farther than one cell from any thickness of h or h0 (ghosts included) get no
-    # flux: their result is zero (and, in the first stage, Manning's k of h_min), exactly
-    # what the loop gives them; a dry bed ahead of a front is not visited
-    j0, j1 = occupied_range(h, h0, ng, n)
+    n = h_out.shape[0] - 2 * ng
     for j in range(ng, j0):
         h_out[j] = 0.0
         q_out[j] = 0.0
     for j in range(j1, ng + n):
         h_out[j] = 0.0
         q_out[j] = 0.0
-    if law == MANNING and a0 == 0.0:
-        k_dry = manning_coefficient(0.0, g, p0, h_min)
+    if fr.law == MANNING and a0 == 0.0:
+        k_dry = manning_coefficient(0.0, sch.gravity, fr.manning_n, sch.h_min)
         kf[ng:j0] = k_dry
         kf[j1:ng + n] = k_dry
+
+
+@njit(cache=True, error_model="numpy")
+def update(h, q, h0, q0, a0, a1, dt, h_out, q_out, w, geo, fr, sch, drain, Hd, Hqd):
+    """One stage: U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells.
+
+    L is the flux difference (fluxes in ``w.Hh``, ``w.Hq``) plus the gravity source
+    g sinζ h (Eqs. 68, 71); F_τ the implicit friction step over τ of the law ``fr``,
+    applied to the combined stage value: over Δt after the first stage, over Δt/2 after the
+    second. Friction is thus L-stable (no part of an unrelaxed state survives the Heun
+    average: stopped grains are at rest, steady flows are fixed points) and the hyperbolic
+    part keeps SSP-RK2. Manning's k(h) is evaluated once per step, at the first stage's
+    thickness (``w.kf``), and reused in the second. Returns a failure code and writes the
+    first offending cell into ``w.bad[BAD_CELL]``. With ``drain`` (a fluid on a slope, whose
+    shoreline cells are reconstructed as lakes at rest) the fluxes are first limited by the
+    draining time step of the cells they leave
+    (:func:`graflow.numerics.well_balance.drained_fluxes`, into the scratch Hd, Hqd; 1, or
+    2 on a periodic domain; 0: none).
+    """
+    Hh, Hq = w.Hh, w.Hq
+    if drain > 0:
+        drained_fluxes(h, Hh, Hq, dt, geo.dx, drain == 2, Hd, Hqd)
+        Hh = Hd
+        Hq = Hqd
+    if fr.law == NO_FRICTION:
+        return _update_frictionless(h, q, h0, q0, a0, a1, dt, Hh, Hq, geo, sch, h_out, q_out,
+                                    w.bad)
+    ng = NG
+    n = h.shape[0] - 2 * ng
+    lam = dt / geo.dx
+    dt_f = a1 * dt
+    h_min = sch.h_min
+    neg_tol = -1e-9 * h_min
+    kf, bad, u_wall = w.kf, w.bad, geo.u_wall
+    code = OK
+    j0, j1 = occupied_range(h, h0, ng, n)
+    _zero_outside(j0, j1, a0, h_out, q_out, kf, fr, sch)
     for j in range(j0, j1):
-        he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
-        qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r_c[j]
-              + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
-        if he < 0.0 and he > neg_tol:
-            he = 0.0  # round-off at a drying front
+        he, qe = _euler_cell(h, q, j, lam, dt, Hh, Hq, geo, neg_tol)
         hn = a0 * h0[j] + a1 * he
         qn = a0 * q0[j] + a1 * qe
         u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
-        normal = gc_c[j] + kappa_c[j] * u_star * u_star
+        normal = geo.gc_c[j] + geo.kappa_c[j] * u_star * u_star
         k = 0.0
-        if law == MANNING:
+        if fr.law == MANNING:
             if a0 == 0.0:  # first stage: Manning's k from the predictor thickness, kept
-                kf[j] = manning_coefficient(hn, g, p0, h_min)  # for the second stage
+                kf[j] = manning_coefficient(hn, sch.gravity, fr.manning_n, h_min)
             k = kf[j]
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
-        u = _friction(law, u_star - u_wall[j], hn, dt_f, normal, g, h_min, k,
-                      p0, p1, p2, p3, p4) + u_wall[j]
+        u = _friction(fr, u_star - u_wall[j], hn, dt_f, normal, h_min, k) + u_wall[j]
         qn = hn * u
         h_out[j] = hn
         q_out[j] = qn
-        if code == OK:
-            if he < neg_tol:  # a stage value below round-off: positivity lost
-                code = NEGATIVE_THICKNESS
-                bad[BAD_CELL] = j - ng
-                h_out[j] = he
-            elif not hn >= 0.0:
-                code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
-                bad[BAD_CELL] = j - ng
-            elif qn != qn or abs(qn) == math.inf:
-                code = NAN_MOMENTUM
-                bad[BAD_CELL] = j - ng
+        code = _check_cell(code, j, he, hn, qn, neg_tol, h_out, bad)
     return code
 
 
@@ -215,14 +231,15 @@ def _gauge_values(h, q, idx, wgt, h_min, gh, gu):
 
 
 @njit(cache=True, error_model="numpy")
-def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
-               theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore):
-    """Ghosts, reconstruction and fluxes of the state (h, q); returns the largest face speed.
-    On a bed whose inclination varies (``n_var`` cells ``var_idx``) or for a fluid on a
-    slope (``shore``) the reconstruction is
+def _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore):
+    """Ghosts, reconstruction and fluxes (into ``w``) of the state (h, q); returns the
+    largest face speed. On a bed whose inclination varies (``n_var`` cells ``var_idx``) or
+    for a fluid on a slope (``shore``) the reconstruction is
     :func:`graflow.numerics.well_balance.reconstruct_balanced` (rest states exact, the
-    shorelines of a lake included), otherwise the plain one (bit for bit what it was)."""
-    fill_ghosts(h, q, left, right, off_l, off_r)
+    shorelines of a lake included), otherwise the plain one (Eqs. 72–76)."""
+    left, right = geo.left, geo.right
+    hl, hr, ql, qr, speed = w.hl, w.hr, w.ql, w.qr, w.speed
+    fill_ghosts(h, q, left, right, geo.wall_offset_left, geo.wall_offset_right)
     # only the cells next to a held thickness (ghosts included) have edges and faces other
     # than zero: reconstruct those cells and flux those faces (views of the cells
     # c0 − 1 … c1, whose inner cells are c0 … c1 − 1)
@@ -232,9 +249,9 @@ def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, ri
     if c1 > c0:
         a, b = c0 - 1, c1 + 1
         if n_var > 0 or shore:
-            reconstruct_balanced(h[a:b], q[a:b], theta, wb[:, a:b], var_idx, n_var, a,
-                                 gs_c[a:b], gc_e[a:], dx, shore, hl[a:b], hr[a:b],
-                                 ql[a:b], qr[a:b], speed[a:b])
+            reconstruct_balanced(h[a:b], q[a:b], sch.limiter_theta, wb[:, a:b], var_idx,
+                                 n_var, a, geo.gs_c[a:b], geo.gc_e[a:], geo.dx, shore,
+                                 hl[a:b], hr[a:b], ql[a:b], qr[a:b], speed[a:b])
             if left == PERIODIC:
                 # the boundary ghosts take their images' edges (the bed coefficients of a
                 # ghost are not its image's), so that both ends see one face
@@ -243,42 +260,46 @@ def _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, ri
                     if c0 <= g < c1 and c0 <= img < c1:
                         hl[g], hr[g], ql[g], qr[g] = hl[img], hr[img], ql[img], qr[img]
         else:
-            reconstruct(h[a:b], q[a:b], theta, hl[a:b], hr[a:b], ql[a:b], qr[a:b],
-                        speed[a:b])
-    fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed,
-           max(first - 1, NG - 1), min(last + 1, n_tot - NG))
+            reconstruct(h[a:b], q[a:b], sch.limiter_theta, hl[a:b], hr[a:b], ql[a:b],
+                        qr[a:b], speed[a:b])
+    fluxes(hl, hr, ql, qr, geo.gc_e, sch.h_min, sch.static_faces, left, right, w.Hh, w.Hq,
+           speed, max(first - 1, NG - 1), min(last + 1, n_tot - NG))
     return max_speed(speed, n_tot - 2 * NG)
 
 
 @njit(cache=True, error_model="numpy")
-def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c, gc_e,
-            kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, left, right, dx, theta,
-            courant, h_min, g, law, p0, p1, p2, p3, p4, static_faces, t, t_end, stages,
-            max_halvings, a, dt, bad, wb, var_idx, n_var, shore, drain, Hd, Hqd):
-    """The Runge–Kutta stages of one step from (h, q), whose fluxes are in Hh, Hq.
-
-    ``stages`` = 1 (forward Euler), 2 (SSP-RK2, Heun) or 3 (SSP-RK3, Shu & Osher 1988).
-    Returns ``(code, dt, out)``: the result is in (h1, q1) when ``out`` is 1, in (h2, q2)
-    when it is 2; ``dt`` is the step taken (a first stage that goes negative is redone with
-    the same fluxes over Δt/2, at most max_halvings times; a step whose later stages are
-    faster than its first is shortened to the later speed, see the module notes)."""
-    code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
-                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1, kf, bad, drain, Hd,
+def _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd):
+    """The first forward-Euler stage into (h1, q1), redone with the same fluxes over Δt/2,
+    at most max_step_halvings times, while it goes negative (a Courant number above 1/2 can
+    empty a cell beyond what it holds: positivity needs Cr <= 1/2 per Euler stage); returns
+    ``(code, dt)``."""
+    code = update(s.h, s.q, s.h, s.q, 0.0, 1.0, dt, w.h1, w.q1, w, geo, fr, sch, drain, Hd,
                   Hqd)
     halvings = 0
-    while code == NEGATIVE_THICKNESS and halvings < max_halvings:
-        # a Courant number above 1/2 can empty a cell beyond what it holds: the same
-        # fluxes over half the step (positivity needs Cr <= 1/2 per Euler stage)
+    while code == NEGATIVE_THICKNESS and halvings < sch.max_step_halvings:
         halvings += 1
         dt *= 0.5
-        code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                      inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
-                      kf, bad, drain, Hd, Hqd)
+        code = update(s.h, s.q, s.h, s.q, 0.0, 1.0, dt, w.h1, w.q1, w, geo, fr, sch, drain,
+                      Hd, Hqd)
+    return code, dt
+
+
+@njit(cache=True, error_model="numpy")
+def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drain, Hd, Hqd):
+    """The Runge–Kutta stages of one step from the state ``s``, whose fluxes are in w.Hh,
+    w.Hq (Eq. 105).
+
+    ``sch.stages`` = 1 (forward Euler), 2 (SSP-RK2, Heun) or 3 (SSP-RK3, Shu & Osher 1988).
+    Returns ``(code, dt, out)``: the result is in (h1, q1) when ``out`` is 1, in (h2, q2)
+    when it is 2; ``dt`` is the step taken (a first stage that goes negative is redone with
+    the same fluxes over Δt/2; a step whose second stage is faster than its first is
+    shortened to the later speed, see the module notes)."""
+    h, q, dx, stages, bad = s.h, s.q, geo.dx, sch.stages, w.bad
+    code, dt = _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd)
     if code != OK or stages == 1:
         bad[BAD_BUFFER] = 1
         return code, dt, 1
-    a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
-                    right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
+    a2 = _fluxes_of(w.h1, w.q1, w, geo, sch, wb, var_idx, n_var, shore)
     retries = 0
     while (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
            and retries < 8):
@@ -286,125 +307,124 @@ def _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c, gc_c,
         # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
         # per Euler stage) would be lost; redo the step with the second stage's speed
         a = a2
-        dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
-        _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
-                   theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
-        code = update(h, q, h, q, 0.0, 1.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                      inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
-                      kf, bad, drain, Hd, Hqd)
+        dt = min(t_end - t, min(sch.courant, POSITIVITY_CFL) * dx / a2)
+        _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore)
+        code = update(h, q, h, q, 0.0, 1.0, dt, w.h1, w.q1, w, geo, fr, sch, drain, Hd, Hqd)
         if code != OK:
             bad[BAD_BUFFER] = 1
             return code, dt, 1
-        a2 = _fluxes_of(h1, q1, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r,
-                        left, right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c,
-                        dx, shore)
+        a2 = _fluxes_of(w.h1, w.q1, w, geo, sch, wb, var_idx, n_var, shore)
     b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
-    code = update(h1, q1, h, q, b0, b1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
-                  hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h2, q2, kf, bad, drain, Hd,
-                  Hqd)
+    code = update(w.h1, w.q1, h, q, b0, b1, dt, w.h2, w.q2, w, geo, fr, sch, drain, Hd, Hqd)
     if code != OK or stages == 2:
         bad[BAD_BUFFER] = 2
         return code, dt, 2
-    _fluxes_of(h2, q2, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left, right,
-               theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
-    code = update(h2, q2, h, q, 1.0 / 3.0, 2.0 / 3.0, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c,
-                  r_e, inv_r_c, hoop, u_wall, h_min, g, law, p0, p1, p2, p3, p4, h1, q1,
-                  kf, bad, drain, Hd, Hqd)
+    _fluxes_of(w.h2, w.q2, w, geo, sch, wb, var_idx, n_var, shore)
+    code = update(w.h2, w.q2, h, q, 1.0 / 3.0, 2.0 / 3.0, dt, w.h1, w.q1, w, geo, fr, sch,
+                  drain, Hd, Hqd)
     bad[BAD_BUFFER] = 1
     return code, dt, 1
 
 
 @njit(cache=True, error_model="numpy")
-def advance(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
-            gs_c, gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall, left,
-            right, dx, theta, courant,
-            h_min, g, law, p0, p1, p2, p3, p4, static_faces, stages, max_halvings, t, t_end,
-            max_steps,
-            g_idx, g_wgt, g_times, g_next, g_h, g_u, gh0, gu0, gh1, gu1, bad):
-    """Advance (h, q) in place from ``t`` towards ``t_end`` by at most ``max_steps`` steps
-    of the ``stages``-stage SSP Runge–Kutta method (1, 2 or 3).
+def _gauges_at_start(s, geo, sch, gauges, t, g_next):
+    """Sample the stations at ``t`` into (h0, u0) and record every sampling time ≤ t not
+    yet recorded; returns the next sampling index."""
+    n_g = gauges.times.shape[0]
+    fill_ghosts(s.h, s.q, geo.left, geo.right, geo.wall_offset_left, geo.wall_offset_right)
+    _gauge_values(s.h, s.q, gauges.idx, gauges.wgt, sch.h_min, gauges.h0, gauges.u0)
+    while g_next < n_g and gauges.times[g_next] <= t:
+        for st in range(gauges.idx.shape[0]):
+            gauges.h[st, g_next] = gauges.h0[st]
+            gauges.u[st, g_next] = gauges.u0[st]
+        g_next += 1
+    return g_next
 
-    Returns ``(t, steps, code, g_next)``; on failure ``h, q`` keep the last good state, ``t``
-    is its time, ``bad[BAD_CELL]`` the offending cell and ``bad[BAD_BUFFER]`` the buffer holding its values
-    (1: h1, q1; 2: h2, q2). A step one of whose stages goes negative is redone whole with
-    Δt/2, at most max_halvings times, before the run stops.
+
+@njit(cache=True, error_model="numpy")
+def _gauges_after_step(s, geo, sch, gauges, t, t_new, g_next):
+    """After a step from t to t_new: record every sampling time in (t, t_new] by linear
+    interpolation in time between the samples before (h0, u0) and after (h1, u1) the step,
+    and keep the new sample as the next step's start; returns the next sampling index."""
+    n_g = gauges.times.shape[0]
+    times, g_h, g_u = gauges.times, gauges.h, gauges.u
+    gh0, gu0, gh1, gu1 = gauges.h0, gauges.u0, gauges.h1, gauges.u1
+    if g_next < n_g and times[g_next] <= t_new:
+        fill_ghosts(s.h, s.q, geo.left, geo.right, geo.wall_offset_left,
+                    geo.wall_offset_right)
+        _gauge_values(s.h, s.q, gauges.idx, gauges.wgt, sch.h_min, gh1, gu1)
+        while g_next < n_g and times[g_next] <= t_new:
+            s_w = (times[g_next] - t) / (t_new - t)
+            for st in range(gauges.idx.shape[0]):
+                g_h[st, g_next] = (1.0 - s_w) * gh0[st] + s_w * gh1[st]
+                g_u[st, g_next] = (1.0 - s_w) * gu0[st] + s_w * gu1[st]
+            g_next += 1
+        for st in range(gauges.idx.shape[0]):
+            gh0[st] = gh1[st]
+            gu0[st] = gu1[st]
+    elif n_g > 0 and g_next < n_g:
+        fill_ghosts(s.h, s.q, geo.left, geo.right, geo.wall_offset_left,
+                    geo.wall_offset_right)
+        _gauge_values(s.h, s.q, gauges.idx, gauges.wgt, sch.h_min, gh0, gu0)
+    return g_next
+
+
+@njit(cache=True, error_model="numpy")
+def advance(s, w, geo, fr, sch, gauges, t, t_end, max_steps, g_next):
+    """Advance the state ``s`` (:class:`graflow.numerics.records.LayerState`) in place from
+    ``t`` towards ``t_end`` by at most ``max_steps`` steps of the ``sch.stages``-stage SSP
+    Runge–Kutta method (1, 2 or 3), with the work arrays ``w``, the bed ``geo``, the basal
+    friction ``fr``, the scheme ``sch`` and the gauge buffers ``gauges``
+    (:mod:`graflow.numerics.records`).
+
+    Returns ``(t, steps, code, g_next)``; on failure ``s`` keeps the last good state, ``t``
+    is its time, ``w.bad[BAD_CELL]`` the offending cell and ``w.bad[BAD_BUFFER]`` the buffer
+    holding its values (1: h1, q1; 2: h2, q2). A step one of whose stages goes negative is
+    redone whole with Δt/2, at most max_step_halvings times, before the run stops.
     """
+    h, q, dx = s.h, s.q, geo.dx
     ng = NG
     n = h.shape[0] - 2 * ng
     steps = 0
     code = OK
-    n_g = g_times.shape[0]
     # the bed's rest-profile coefficients (graflow.numerics.well_balance), once per call
     wb = np.empty((N_WB, h.shape[0]))
     var_idx = np.empty(h.shape[0], dtype=np.int64)
     # a fluid's shorelines on a slope (not on a periodic domain, which has no rest state
     # with a shoreline on a slope and whose ghosts would need the shoreline rule mirrored)
-    fluid = not static_faces and left != PERIODIC
-    n_var, sloped = bed_coefficients(gs_c, gc_e, dx, fluid, wb, var_idx)
+    fluid = not sch.static_faces and geo.left != PERIODIC
+    n_var, sloped = bed_coefficients(geo.gs_c, geo.gc_e, dx, fluid, wb, var_idx)
     shore = sloped and fluid
     drain = 1 if shore else 0
-    Hd = np.empty_like(Hh)
-    Hqd = np.empty_like(Hq)
-    if n_g > 0:
-        fill_ghosts(h, q, left, right, off_l, off_r)
-        _gauge_values(h, q, g_idx, g_wgt, h_min, gh0, gu0)
-        while g_next < n_g and g_times[g_next] <= t:
-            for s in range(g_idx.shape[0]):
-                g_h[s, g_next] = gh0[s]
-                g_u[s, g_next] = gu0[s]
-            g_next += 1
+    Hd = np.empty_like(w.Hh)
+    Hqd = np.empty_like(w.Hq)
+    if gauges.times.shape[0] > 0:
+        g_next = _gauges_at_start(s, geo, sch, gauges, t, g_next)
     while t < t_end and steps < max_steps:
-        a = _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
-                       right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
+        a = _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore)
         dt = t_end - t
         if a > 0.0:
-            dt = min(dt, courant * dx / a)
+            dt = min(dt, sch.courant * dx / a)
             if t + dt > t_end - 1e-12 * dt:
                 dt = t_end - t
-        code, dt, out = _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf, gs_c,
-                                gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c, hoop, u_wall,
-                                left, right, dx, theta, courant, h_min, g, law, p0, p1, p2,
-                                p3, p4, static_faces, t, t_end, stages, max_halvings, a, dt,
-                                bad, wb, var_idx, n_var, shore, drain, Hd, Hqd)
+        code, dt, out = _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var,
+                                shore, drain, Hd, Hqd)
         halvings = 0
-        while code == NEGATIVE_THICKNESS and halvings < max_halvings:
+        while code == NEGATIVE_THICKNESS and halvings < sch.max_step_halvings:
             halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
-            a = _fluxes_of(h, q, hl, hr, ql, qr, Hh, Hq, speed, gc_e, off_l, off_r, left,
-                           right, theta, h_min, static_faces, wb, var_idx, n_var, gs_c, dx, shore)
-            code, dt, out = _stages(h, q, h1, q1, h2, q2, hl, hr, ql, qr, Hh, Hq, speed, kf,
-                                    gs_c, gc_c, gc_e, kappa_c, off_l, off_r, r_e, inv_r_c,
-                                    hoop, u_wall, left, right, dx, theta, courant, h_min,
-                                    g, law, p0, p1, p2, p3, p4, static_faces, t, t_end,
-                                    stages, max_halvings, a, dt, bad, wb, var_idx, n_var,
+            a = _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore)
+            code, dt, out = _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var,
                                     shore, drain, Hd, Hqd)
         if code != OK:
             break
-        if out == 1:
-            for j in range(ng, ng + n):
-                h[j] = h1[j]
-                q[j] = q1[j]
-        else:
-            for j in range(ng, ng + n):
-                h[j] = h2[j]
-                q[j] = q2[j]
+        h_new, q_new = (w.h1, w.q1) if out == 1 else (w.h2, w.q2)
+        for j in range(ng, ng + n):
+            h[j] = h_new[j]
+            q[j] = q_new[j]
         t_new = t + dt if dt < t_end - t else t_end
         steps += 1
-        if g_next < n_g and g_times[g_next] <= t_new:
-            fill_ghosts(h, q, left, right, off_l, off_r)
-            _gauge_values(h, q, g_idx, g_wgt, h_min, gh1, gu1)
-            while g_next < n_g and g_times[g_next] <= t_new:
-                s_w = (g_times[g_next] - t) / (t_new - t)
-                for s in range(g_idx.shape[0]):
-                    g_h[s, g_next] = (1.0 - s_w) * gh0[s] + s_w * gh1[s]
-                    g_u[s, g_next] = (1.0 - s_w) * gu0[s] + s_w * gu1[s]
-                g_next += 1
-            for s in range(g_idx.shape[0]):
-                gh0[s] = gh1[s]
-                gu0[s] = gu1[s]
-        elif n_g > 0 and g_next < n_g:
-            fill_ghosts(h, q, left, right, off_l, off_r)
-            _gauge_values(h, q, g_idx, g_wgt, h_min, gh0, gu0)
+        g_next = _gauges_after_step(s, geo, sch, gauges, t, t_new, g_next)
         t = t_new
-    fill_ghosts(h, q, left, right, off_l, off_r)
+    fill_ghosts(h, q, geo.left, geo.right, geo.wall_offset_left, geo.wall_offset_right)
     return t, steps, code, g_next

@@ -17,7 +17,7 @@ import io
 import json
 import os
 import socket
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -76,13 +76,18 @@ class MemberRecord:
     result: Any = None  # RunResult, or None for a member that raised
     reused: bool = False  # read from the store instead of run
     lost: bool = False  # its worker died: not stored, a rerun redoes it
+    extra: dict = field(default_factory=dict)  # what the caller stored with it (JSON)
 
 
-def record_bytes(key: str, status: str, diagnostic: str, wall_time: float, result) -> bytes:
-    """The ``.npz`` archive of a member's outcome."""
+def record_bytes(key: str, status: str, diagnostic: str, wall_time: float, result,
+                 extra: dict | None = None) -> bytes:
+    """The ``.npz`` archive of a member's outcome (``extra``: JSON-able data kept with it,
+    e.g. the repeated timings of a work-precision study)."""
     meta: dict[str, Any] = {"key": key, "status": status, "diagnostic": diagnostic,
                             "wall_time": float(wall_time), "graflow_version": __version__,
                             "host": socket.gethostname(), "pid": os.getpid()}
+    if extra:
+        meta["extra"] = extra
     arrays: dict[str, np.ndarray] = {}
     if result is not None:
         meta |= {"scene": result.scene.to_json(), "gauge_names": list(result.gauge_names),
@@ -124,7 +129,7 @@ def record_from_bytes(data: bytes) -> MemberRecord:
                 failure=None if failure is None else FailureDiagnostic(**failure))
     return MemberRecord(key=meta["key"], status=meta["status"],
                         diagnostic=meta["diagnostic"], wall_time=float(meta["wall_time"]),
-                        result=result)
+                        result=result, extra=dict(meta.get("extra") or {}))
 
 
 class Store:

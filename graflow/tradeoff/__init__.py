@@ -91,27 +91,57 @@ def _datasets(result):
     return to_datasets(result)
 
 
-def _reference(scene, path: Path, progress: Progress | None,
-               run_progress: RunProgress | None = None):
-    """The reference run's datasets: read from ``path`` when it holds this exact scene,
-    else run (``run_progress`` following it) and written there. Returns
-    ``(datasets, reused)``."""
+def _reference(scene, path: Path, engine, progress: Progress | None):
+    """The reference run's datasets: read from ``path`` when it holds this exact scene
+    (completed), else from the study's store or run by ``engine`` (untimed: in this
+    process, or on its dask scheduler) and written there. Returns ``(datasets, how)``,
+    ``how`` one of ``"file"``, ``"store"``, ``"ran"``."""
     from graflow.io import open_run, write_netcdf
-    from graflow.solver import run
 
     if path.is_file():
         main, gauges = open_run(path)
         if main.attrs.get("graflow_scene") == scene.to_json() and \
                 main.attrs.get("graflow_status") == "completed":
-            return (main, gauges), True
+            return (main, gauges), "file"
     if progress:
         progress("reference", 0, 1)
-    result = run(scene, progress=run_progress)
-    if result.status != "completed":
-        raise RuntimeError(f"the reference run failed: {result.failure.message}")
-    main, gauges = _datasets(result)
+    record = engine.run({"reference": scene}, phase="reference runs")["reference"]
+    if record.status != "completed" or record.result is None:
+        raise RuntimeError(f"the reference run failed: {record.diagnostic}")
+    main, gauges = _datasets(record.result)
     write_netcdf(path, main, gauges)
-    return (main, gauges), False
+    return (main, gauges), "store" if record.reused else "ran"
+
+
+def _timed(scene, key: str, repeat: int, solve) -> tuple[bytes, list[float]]:
+    """Run ``scene`` ``repeat`` times in this process, one after the other; the record
+    archive of the last run with every timing, and the timings [s]."""
+    from graflow.campaign.provenance import utc_now
+    from graflow.sweep.store import record_bytes
+
+    timings, result = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        result = solve(scene)
+        timings.append(time.perf_counter() - t0)
+    if result.status == "completed":
+        status, diagnostic = "completed", ""
+    else:
+        status = "blew_up"
+        diagnostic = result.failure.message if result.failure is not None else "run failed"
+    extra = {"timings": timings, "repeat": repeat, "timed_at": utc_now()}
+    return record_bytes(key, status, diagnostic, min(timings), result, extra), timings
+
+
+def _stored_timings(record, repeat: int) -> list[float] | None:
+    """The timings of a stored setting when it was timed ``repeat`` times (else None:
+    run and timed again)."""
+    if record is None or record.result is None:
+        return None
+    timings = record.extra.get("timings")
+    if not isinstance(timings, list) or len(timings) != repeat:
+        return None
+    return [float(t) for t in timings]
 
 
 def _estimate_reference_error(grid, table, metric, ref_cells, ref_setting) -> float | None:
@@ -164,16 +194,31 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
                  reference_courant: float = 0.2, reference_integrator: str = "ssp_rk3",
                  metric: str = "profile_rms", target_error: float | None = None,
                  repeat: int = DEFAULT_REPEAT, progress: Progress | None = None,
-                 reference_progress: RunProgress | None = None) -> dict:
+                 reference_progress: RunProgress | None = None,
+                 scheduler: str | None = None,
+                 note: Callable[[str], None] | None = None) -> dict:
     """Run the study into ``out_dir`` and return its summary (also in tradeoff.json).
+
+    Every setting's run and timings, and the reference run, are kept in ``out_dir/store``
+    (:class:`graflow.sweep.store.Store`, keyed by the resolved scene, the graflow version
+    and the source fingerprint) as soon as each finishes: a study rerun after an
+    interruption reads them back, runs and times only the settings that are missing (or
+    were timed a different number of times), and says so through ``note``. The timed runs
+    are run one after the other in this process (runs on parallel workers would disturb
+    each other's timings); the reference is untimed and runs through
+    :class:`graflow.sweep.engine.Engine`: in this process, or on the dask scheduler
+    ``scheduler``.
 
     ``progress(label, done, total)`` is told of the reference (``"reference"``), of each
     timed run (its setting, then ``"done"``) and of the plot and report (``"plots"``);
-    ``reference_progress`` follows the reference run (the timed runs go untracked)."""
+    ``reference_progress`` follows the reference run when it runs in this process (the
+    timed runs go untracked)."""
     from graflow.campaign.files import write_json, write_text
     from graflow.campaign.provenance import environment
     from graflow.schemas import SceneError
     from graflow.solver import run as solve
+    from graflow.sweep.engine import Engine
+    from graflow.sweep.store import Store, member_key, record_from_bytes
     from graflow.tradeoff import output
 
     if metric not in METRICS:
@@ -198,22 +243,48 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
         raise TradeoffInputError(f"a grid setting gives an invalid scene: {exc}") from None
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    reference, reused = _reference(ref_scene, out / "reference.nc", progress,
-                                   reference_progress)
-    solve(scenes[0][2])  # numba compilation (or cache load) outside the timed runs
+    say = note or (lambda text: None)
+    store = Store(out / "store")
+    ref_callback = None if reference_progress is None else (
+        lambda _label, t, end, steps: reference_progress(t, end, steps))
+    with Engine(store, workers=0, scheduler=scheduler, progress=ref_callback,
+                note=say) as engine:
+        reference, how = _reference(ref_scene, out / "reference.nc", engine, progress)
+    keys = [member_key(scene) for _idx, _s, scene in scenes]
+    stored = {}
+    for key in dict.fromkeys(keys):
+        record = store.load(key)
+        timings = _stored_timings(record, repeat)
+        if timings is not None:
+            stored[key] = (record, timings)
+    missing = len(set(keys) - set(stored))
+    if stored:
+        say(f"resuming from {store.root}: {len(set(keys)) - missing} of {len(set(keys))} "
+            f"timed settings already done (their runs and timings are reused); "
+            f"running {missing}")
+    if missing:  # numba compilation (or cache load) outside the timed runs
+        solve(next(s for (_i, _s, s), k in zip(scenes, keys) if k not in stored))
     shape = grid.shape()
     table = {k: np.full(shape, np.nan)
              for k in ("wall_time", "wall_time_spread", "wall_time_noise", *METRICS)}
     table["steps"] = np.zeros(shape, np.int64)
     table["status"] = np.zeros(shape, np.int8)
-    for count, (idx, setting, scene) in enumerate(scenes):
+    table["from_store"] = np.zeros(shape, np.int8)
+    ran = 0
+    for count, ((idx, setting, scene), key) in enumerate(zip(scenes, keys)):
         if progress:
             progress(" ".join(f"{k}={v}" for k, v in setting.items()), count, len(scenes))
-        timings, result = [], None
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            result = solve(scene)
-            timings.append(time.perf_counter() - t0)
+        if key in stored:
+            record, timings = stored[key]
+            result = record.result
+            table["from_store"][idx] = 1 if record.reused else 0
+        else:
+            data, timings = _timed(scene, key, repeat, solve)
+            store.write(key, data)  # at once: an interrupted study keeps this setting
+            record = record_from_bytes(data)
+            result = record.result
+            stored[key] = (record, timings)  # a repeated setting is timed once
+            ran += 1
         table["wall_time"][idx], table["steps"][idx] = min(timings), result.steps
         table["wall_time_spread"][idx] = max(timings) - min(timings)
         fastest = sorted(timings)
@@ -246,10 +317,14 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
         "target": label, "metric": metric, "target_error_m": target_error,
         "recommendation": recommendation,
         "best_error_m": float(np.nanmin(err)) if np.isfinite(err).any() else None,
-        "reference": ref_setting | {"reused": reused, "estimated_error_m":
+        "reference": ref_setting | {"reused": how != "ran", "from": how,
+                                    "estimated_error_m":
                                     _estimate_reference_error(grid, table, metric, ref_cells,
                                                               ref_setting)},
         "grid": grid.model_dump(mode="json"), "repeat": repeat,
+        "store": {"path": str(store.root), "settings_run": ran,
+                  "settings_reused": int(table["from_store"].sum()),
+                  "settings": len(scenes)},
         "timing": timing_summary(table["wall_time"], table["wall_time_spread"],
                                  table["wall_time_noise"], repeat),
         "command": "graflow tradeoff " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 and

@@ -46,6 +46,11 @@ def dataset(grid, table: dict[str, np.ndarray], front: np.ndarray, attrs: dict) 
             "long_name": f"whether the setting is on the Pareto front of wall time and "
                          f"{attrs['graflow_metric']}", "flag_meanings": "dominated optimal"}),
     }
+    if "from_store" in table:
+        data["timing_from_store"] = xr.Variable(dims, table["from_store"], flag | {
+            "long_name": "whether the setting's run and timings were read from the study's "
+                         "store (run and timed by an earlier, interrupted study) instead of "
+                         "run now", "flag_meanings": "run_now from_store"})
     for name, text in METRICS.items():
         data[f"error_{name}"] = xr.Variable(dims, table[name], {
             "long_name": text, "units": "m"})
@@ -145,6 +150,20 @@ def timing_lines(summary: dict) -> list[str]:
             f"their wall times differ by more than the larger of their noises{floor_text}."]
 
 
+def store_lines(summary: dict) -> list[str]:
+    """Which settings were read back from the study's store (a resumed study), with their
+    timings, instead of run and timed now."""
+    store = summary.get("store") or {}
+    reused = store.get("settings_reused") or 0
+    if not reused:
+        return []
+    return [f"**Resumed:** {reused} of {store['settings']} settings were read from the "
+            f"study's store (`store/`), with the timings an earlier, interrupted study "
+            f"measured (under that process's machine load; `timing_from_store` in "
+            f"`tradeoff.nc`); {store['settings_run']} were run and timed now. Delete "
+            "`store/` to time every setting again.", ""]
+
+
 def recommendation_lines(summary: dict) -> list[str]:
     """The recommendation, or why there is none; settings tied within the timing noise
     are named and not ranked."""
@@ -182,7 +201,8 @@ def report(ds: xr.Dataset, metric: str, summary: dict) -> str:
              f"`reference.nc`); its own error, extrapolated from the two finest grids at the "
              f"observed order, is about {_fmt(summary['reference']['estimated_error_m'])} m.",
              ""]
-    lines += timing_lines(summary) + [""] + recommendation_lines(summary)
+    lines += timing_lines(summary) + [""] + store_lines(summary) + \
+        recommendation_lines(summary)
     lines += ["", "## Pareto front (wall time against error)", "",
               "A row marked ≈ is within the timing noise of the row above it: the two are "
               "not ranked by speed.", "",

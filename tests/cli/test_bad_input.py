@@ -9,6 +9,7 @@ an I/O error while writing, an internal error).
 from __future__ import annotations
 
 import copy
+import errno
 import importlib.util
 import json
 import os
@@ -297,14 +298,22 @@ def test_missing_output_directory(tmp_path, scene_file, no_solver):
     assert not (tmp_path / "no").exists()
 
 
-def test_read_only_output_directory(tmp_path, scene_file, no_solver):
+def test_read_only_output_directory(tmp_path, scene_file, no_solver, monkeypatch):
     ro = tmp_path / "ro"
     ro.mkdir()
     (ro / "out.nc").write_bytes(b"old")
     ro.chmod(0o555)
     try:
         if os.access(ro, os.W_OK):
-            pytest.skip("issue 14: chmod does not make a directory read-only here (running as root)")
+            # root writes anywhere: the directory refuses files as a read-only one would
+            real = tempfile.mkstemp
+
+            def refuse(*args, dir=None, **kwargs):
+                if dir is not None and Path(dir) == ro:
+                    raise PermissionError(errno.EACCES, "Permission denied")
+                return real(*args, dir=dir, **kwargs)
+
+            monkeypatch.setattr(tempfile, "mkstemp", refuse)
         res = runner.invoke(app, ["run", str(scene_file), "-o", str(ro / "out.nc")])
         _assert_clean_exit(res, EXIT_BAD_INPUT, [str(ro), "not writable"])
         assert len(res.stderr.strip().splitlines()) == 1

@@ -1,9 +1,15 @@
 """``graflow tradeoff`` end to end on Stoker's dam break (a small grid): every file, the
-dataset's dimensions, the reuse of the reference, the recommendation, and bad input."""
+dataset's dimensions, the reuse of the reference, the recommendation, bad input, and the
+resume of a study killed after some settings were stored."""
 
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -135,3 +141,100 @@ def test_unknown_case_and_alias_are_refused(tmp_path):
                               "-o", str(tmp_path / "c")])
     assert res.exit_code == 2 and "nope" in res.output
     assert not any(tmp_path.iterdir())
+
+
+# -- resuming an interrupted study --------------------------------------------------------
+
+DRIVER = """
+import sys, time
+import graflow.solver as solver
+from graflow.cli import app
+
+real = solver.run
+
+def counted(scene, progress=None, **kw):
+    with open({counter!r}, "a") as fh:
+        fh.write(f"{{scene.domain.cells}} {{scene.numerics.courant}}\\n")
+    time.sleep({delay})
+    return real(scene, progress=progress, **kw)
+
+solver.run = counted
+app(sys.argv[1:])
+"""
+RESUME_ARGS = ["--cells", "30,40", "--courant", "0.4,0.8", "--theta", "1.3",
+               "--integrator", "ssp_rk2", "--reference-cells", "80", "--repeat", "2",
+               "--metric", "front_rms"]
+
+
+def _driver(tmp_path, counter, delay):
+    path = tmp_path / f"driver_{delay}.py"
+    path.write_text(DRIVER.format(counter=str(counter), delay=delay))
+    return [sys.executable, str(path), "tradeoff", SCENE, *RESUME_ARGS]
+
+
+def test_an_interrupted_study_reruns_only_the_missing_settings(tmp_path):
+    from graflow.sweep.store import Store
+
+    out, counter = tmp_path / "study", tmp_path / "runs.txt"
+    proc = subprocess.Popen([*_driver(tmp_path, counter, 0.15), "-o", str(out), "-q"],
+                            start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    store = Store(out / "store")
+    deadline = time.monotonic() + 120
+    while len(store.keys()) < 3:  # the reference and two of the four settings
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "nothing was stored in time"
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    stored = {p.name: p.stat().st_mtime_ns for p in store.root.glob("*.npz")}
+    done = len(stored) - 1  # settings stored (the reference is the other record)
+    assert 2 <= done < 4 and not (out / "tradeoff.nc").exists()
+    before = len(counter.read_text().splitlines())
+
+    res = subprocess.run([*_driver(tmp_path, counter, 0.0), "-o", str(out)],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    ran = counter.read_text().splitlines()[before:]
+    # one untimed warm-up run, then two timed runs of each missing setting; no reference
+    assert len(ran) == 1 + 2 * (4 - done), ran
+    assert f"{done} of 4 timed settings already done (their runs and timings are " \
+        f"reused); running {4 - done}" in " ".join(res.stderr.split())
+    assert f"resumed: {done} of 4 settings" in res.stdout
+    after = {p.name: p.stat().st_mtime_ns for p in store.root.glob("*.npz")}
+    assert len(after) == 5 and {k: after[k] for k in stored} == stored
+
+    fresh = tmp_path / "fresh"
+    res = subprocess.run([*_driver(tmp_path, tmp_path / "fresh.txt", 0.0), "-o", str(fresh),
+                          "-q"], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert len((tmp_path / "fresh.txt").read_text().splitlines()) == 1 + 1 + 2 * 4
+    a, _ = open_run(out / "tradeoff.nc")
+    b, _ = open_run(fresh / "tradeoff.nc")
+    for name in [v for v in a.data_vars if str(v).startswith("error_")] + [
+            "steps", "run_status"]:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+    assert int(a["timing_from_store"].sum()) == done and int(b["timing_from_store"].sum()) == 0
+    # a stored setting keeps the timings measured before the interruption
+    from graflow.sweep.store import member_key
+    from graflow.tradeoff.grid import variant
+    from graflow.schemas import load_scene
+
+    base = load_scene(SCENE)
+    for flat, from_store in enumerate(a["timing_from_store"].values.ravel()):
+        idx = np.unravel_index(flat, a["wall_time"].shape)
+        setting = {k: a[k].values[i].item() for k, i in zip(a["wall_time"].dims, idx)}
+        record = store.load(member_key(variant(base, **setting)))
+        assert record.extra["repeat"] == 2
+        assert float(a["wall_time"].values[idx]) == min(record.extra["timings"])
+        assert bool(from_store) == (f"{record.key}.npz" in stored)
+    summary = json.loads((out / "tradeoff.json").read_text())
+    assert summary["store"] == {"path": str(store.root), "settings_run": 4 - done,
+                                "settings_reused": done, "settings": 4}
+    assert "**Resumed:**" in (out / "report.md").read_text()
+    # a third study reads everything back: nothing is run, not even the warm-up
+    again = tmp_path / "again.txt"
+    res = subprocess.run([*_driver(tmp_path, again, 0.0), "-o", str(out), "-q"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert not again.exists()
