@@ -330,6 +330,107 @@ def coupled_friction_speed(e, u_rel, x0, a_dt, dt, p):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _under_saturated_interface(e, dt, gc, kappa, ug, us, p):
+    """The friction between the pure-grain layer and the mixture grains under it (Eqs.
+    48–49, 84) on their slip w = ū^g − ū^s, implicit with the stopping rule, the normal load
+    of the grain layer, momentum conserved (and the slip bounded by the internal wave speed
+    where ``slip_limit``); returns ``(ug, us, locked)``, locked where the slip stopped."""
+    hg, hs, hw = e[HG], e[HS], e[HW]
+    hm = hs + hw
+    mg = p[P.PHI_G] * hg
+    normal = gc + kappa * ug * ug
+    locked = False
+    if normal > 0.0 and hs > 0.0:
+        w = _grain_friction(int(p[P.GRAIN_LAW]), ug - us, hg, dt, normal, p, 1.0 + mg / hs)
+        if p[P.SLIP_LIMIT] > 0.5:
+            w = _hyperbolic_slip(w, gc, p[P.PHI_G] * p[P.RHO_S],
+                                 p[P.RHO_S] * hs / hm + p[P.RHO_F] * hw / hm, hg + hm)
+        mom = mg * ug + hs * us
+        us = (mom - mg * w) / (mg + hs)
+        ug = us + w
+        locked = w == 0.0
+    return ug, us, locked
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _over_saturated_interface(e, dt, gc, uf, us, uw, k_fluid, p):
+    """The Manning friction between the pure-fluid layer and the mixture bulk under it (Eqs.
+    57–59); returns ``(uf, us, uw)``.
+
+    Masses m1 = ρ^f* h^pf (fluid layer) and m2 = ρ^s* hs + ρ^f* hw (mixture); the bulk
+    velocity ū^m = (ρ^s* hs ū^s + ρ^f* hw ū^f)/m2 (Eq. 40 with the 1/h^m cancelled). The
+    slip dv = ū^pf − ū^m has the Manning coefficient k (1 + m1/m2); the fluid layer gives up
+    the share w1 = m2/(m1 + m2) of its change, the mixture gains the impulse m1 w1 (dv − dv')
+    per unit area, split over its phases by their densities. The divisions depend on
+    thicknesses only: they stay off the chain of the velocity update."""
+    hf, hs, hw = e[HF], e[HS], e[HW]
+    hm = hs + hw
+    rho_s, rho_f = p[P.RHO_S], p[P.RHO_F]
+    m1 = rho_f * hf
+    ms, mw = rho_s * hs, rho_f * hw
+    m2 = ms + mw
+    inv_m2 = 1.0 / m2
+    w1 = m2 / (m1 + m2)
+    per_mass = 1.0 / (rho_f * hm)  # impulse per unit area → ū^f change
+    um = (ms * us + mw * uw) * inv_m2
+    dv = uf - um
+    dv_new = manning_velocity(dv, dt, k_fluid * (1.0 + m1 * inv_m2))
+    if p[P.SLIP_LIMIT] > 0.5:
+        dv_new = _hyperbolic_slip(dv_new, gc, rho_f, m2 / hm, hf + hm)
+    change = dv - dv_new
+    uf -= change * w1
+    dm = change * m1 * w1 * per_mass  # impulse/(ρ^f* h^m)
+    uw += dm
+    us += dm * p[P.GAMMA]  # impulse/(ρ^s* h^m) = γ impulse/(ρ^f* h^m)
+    return uf, us, uw
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _drag_coupled_velocity(e, dt, kappa, p_b, ug, us, uw, locked, gc, p):
+    """The mixture grains' load and velocity as the basal friction sees them, with the Darcy
+    drag in the same backward-Euler step (Eqs. 6–7, 49/64): the grains carry the coupled
+    fluid mass c = s m^f (physics.mixture.implicit_drag_share), the friction acts on
+    (mass ū^s + c ū^f)/(mass + c) with the load per mass + c; the upper grains' weight is in
+    the load and, locked to them, in the mass (model-notes 7). Returns ``(u_star, load,
+    load_m, share, m_tot)``."""
+    hg, hs, hw = e[HG], e[HS], e[HW]
+    phi_g, gamma, inv_rho_s = p[P.PHI_G], p[P.GAMMA], p[P.INV_RHO_S]
+    load = (p_b * inv_rho_s + kappa * hs * (us * us - gamma * uw * uw)
+            + phi_g * hg * (gc + kappa * ug * ug))
+    mass = hs + (phi_g * hg if locked else 0.0)
+    mf = p[P.RHO_F] * hw
+    share = 0.0
+    if hw > 0.0:
+        share = implicit_drag_share_of_phases(dt * p[P.DRAG_K], hs, hw, p[P.RHO_F])
+    c = share * mf * inv_rho_s  # in grain volume per area, as mass
+    m_tot = mass + c
+    # a subnormal film (hs ~ 1e-309) would give 1/(mass + c) = inf and 0 · inf = NaN
+    # (tests/verification/test_two_phase.py, pores): there, divide
+    inv_m = 1.0 / m_tot if m_tot > 1e-290 else 0.0
+    if inv_m > 0.0:
+        u_star = (mass * us + c * uw) * inv_m
+        load_m = load * inv_m
+    else:
+        u_star = (mass * us + c * uw) / m_tot
+        load_m = load / m_tot
+    return u_star, load, load_m, share, m_tot
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _needs_coupled_solve(e, gc, p_b, load, u_rel, p):
+    """Whether the pore-pressure feedback changes the contact pressure by more than 1e-6 of
+    the load between rest and the current speed (Eq. 80 and the dilatancy angle: |p_c(w) −
+    p_c(0)| ≤ E |tanψ|, E = e1 w, |tanψ| ≤ |A| + K3 K2 q w/p_c), so that the friction must
+    take it at the new speed; returns ``(coupled, x0)`` with x0 the load [Pa]."""
+    phi, e1, q, _ = feedback_coefficients(e[HG], e[HS], e[HW], p)
+    w = abs(u_rel)
+    x0 = buoyant_weight(e, gc, p) + p[P.RHO_S] * load - p_b
+    a_dil = p[P.K3] * (phi - p[P.PHI_C])
+    bound = e1 * w * (abs(a_dil) + p[P.K3] * p[P.K2] * q * w / max(x0, 1e-300))
+    return bound > 1e-6 * x0, x0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     """:func:`layer_friction` up to the mixture grains' basal friction: the interfaces, the
     Manning friction of the mixture fluid, the drag share and, where it is closed here, the
@@ -345,105 +446,37 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
       ``load`` = ``x0`` [Pa], ``a_dt``, the rest from :func:`feedback_coefficients`).
 
     In the last two ``us`` is the velocity before the basal friction."""
-    h_min = p[P.H_MIN]
-    phi_g = p[P.PHI_G]
     hg, hf, hs, hw = e[HG], e[HF], e[HS], e[HW]
     hm = hs + hw
     ug, uf, us, uw = _vel(hg, e[QG]), _vel(hf, e[QF]), _vel(hs, e[QS]), _vel(hw, e[QW])
-    mixture = hm > h_min
-    gamma = p[P.GAMMA]
+    mixture = hm > p[P.H_MIN]
     locked = False
     if mixture and hg > 0.0:
-        # under-saturated interface (Eqs. 48-49, 84): relative velocity w = ug - us
-        mg = phi_g * hg
-        normal = gc + kappa * ug * ug
-        if normal > 0.0 and hs > 0.0:
-            w = _grain_friction(int(p[P.GRAIN_LAW]), ug - us, hg, dt, normal, p, 1.0 + mg / hs)
-            if p[P.SLIP_LIMIT] > 0.5:
-                w = _hyperbolic_slip(w, gc, p[P.PHI_G] * p[P.RHO_S],
-                                     p[P.RHO_S] * hs / hm + p[P.RHO_F] * hw / hm, hg + hm)
-            mom = mg * ug + hs * us
-            us = (mom - mg * w) / (mg + hs)
-            ug = us + w
-            locked = w == 0.0
+        ug, us, locked = _under_saturated_interface(e, dt, gc, kappa, ug, us, p)
     if mixture and hf > 0.0:
-        # over-saturated interface (Eqs. 57-59): fluid layer against the mixture bulk
-        # masses m1 = ρ^f* h^pf (fluid layer) and m2 = ρ^s* hs + ρ^f* hw (mixture); the bulk
-        # velocity ū^m = (ρ^s* hs ū^s + ρ^f* hw ū^f)/m2 (Eq. 40, bulk_velocity with the 1/h^m
-        # cancelled). The slip dv = ū^pf − ū^m has the Manning coefficient k (1 + m1/m2)
-        # (k h^pf ρ^f* (1/m1 + 1/m2)); the fluid layer gives up the share w1 = m2/(m1 + m2) of
-        # its change, the mixture gains the impulse m1 w1 (dv − dv') per unit area, split
-        # over its phases by their densities. The divisions depend on thicknesses only, not
-        # on the velocities: they stay off the chain of the velocity update
-        rho_s, rho_f = p[P.RHO_S], p[P.RHO_F]
-        m1 = rho_f * hf
-        ms, mw = rho_s * hs, rho_f * hw
-        m2 = ms + mw
-        inv_m2 = 1.0 / m2
-        w1 = m2 / (m1 + m2)
-        per_mass = 1.0 / (rho_f * hm)  # impulse per unit area → ū^f change
-        um = (ms * us + mw * uw) * inv_m2
-        dv = uf - um
-        dv_new = manning_velocity(dv, dt, k_fluid * (1.0 + m1 * inv_m2))
-        if p[P.SLIP_LIMIT] > 0.5:
-            dv_new = _hyperbolic_slip(dv_new, gc, rho_f, m2 / hm, hf + hm)
-        change = dv - dv_new
-        uf -= change * w1
-        dm = change * m1 * w1 * per_mass  # impulse/(ρ^f* h^m)
-        uw += dm
-        us += dm * gamma  # impulse/(ρ^s* h^m) = γ impulse/(ρ^f* h^m)
+        uf, us, uw = _over_saturated_interface(e, dt, gc, uf, us, uw, k_fluid, p)
     if hw > 0.0 and k_mix > 0.0:
         uw = manning_velocity(uw - u_wall, dt, k_mix) + u_wall
+    share = 0.0
     if hs > 0.0:
-        # basal friction of the mixture grains (Eq. 49/64), the upper grains' weight included
-        # (model-notes 7); with the grain layer locked to it both decelerate together.
-        # Solved with the Darcy drag as one backward-Euler step: the grains carry the
-        # coupled fluid mass c = s m^f (physics.mixture.implicit_drag_share), the friction
-        # acts on (mass ū^s + c ū^f)/(mass + c) with the load per mass + c, then the fluid
-        # follows, ū^f' = ū^f + s (ū^s' − ū^f)
-        inv_rho_s = p[P.INV_RHO_S]
-        load = (p_b * inv_rho_s + kappa * hs * (us * us - gamma * uw * uw)
-                + phi_g * hg * (gc + kappa * ug * ug))
-        mass = hs + (phi_g * hg if locked else 0.0)
-        mf = p[P.RHO_F] * hw
-        share = 0.0
-        if hw > 0.0:
-            share = implicit_drag_share_of_phases(dt * p[P.DRAG_K], hs, hw, p[P.RHO_F])
-        c = share * mf * inv_rho_s  # in grain volume per area, as mass
-        m_tot = mass + c
-        # a subnormal film (hs ~ 1e-309) would give 1/(mass + c) = inf and 0 · inf = NaN
-        # (tests/verification/test_two_phase.py, pores): there, divide
-        inv_m = 1.0 / m_tot if m_tot > 1e-290 else 0.0
-        if inv_m > 0.0:
-            u_star = (mass * us + c * uw) * inv_m
-            load_m = load * inv_m
-        else:
-            u_star = (mass * us + c * uw) / m_tot
-            load_m = load / m_tot
+        # basal friction of the mixture grains (Eq. 49/64) with the drag; with the grain
+        # layer locked to them both decelerate together; then the fluid follows,
+        # ū^f' = ū^f + s (ū^s' − ū^f) (friction_after_basal)
+        u_star, load, load_m, share, m_tot = _drag_coupled_velocity(e, dt, kappa, p_b, ug, us,
+                                                                    uw, locked, gc, p)
         if load > 0.0:
-            h_sh = shear_thickness(hm, hg, p[P.DIAM])
-            coulomb = int(p[P.MIX_LAW]) == COULOMB
             if dilatancy_active(e, p):
-                # the pore-pressure feedback: the contact pressure taken at the new speed
-                # (physics.coupled_friction; Coulomb: μ = tanδ, no rate terms), where it
-                # changes the load by more than 1e-6 of it between rest and the current
-                # speed (else the fixed-load solve below is the same to 1e-6)
-                phi, e1, q, _ = feedback_coefficients(hg, hs, hw, p)
-                u_rel = u_star - u_wall
-                w = abs(u_rel)
-                x0 = buoyant_weight(e, gc, p) + p[P.RHO_S] * load - p_b
-                a_dil = p[P.K3] * (phi - p[P.PHI_C])
-                # |p_c(w) − p_c(0)| ≤ E |tanψ| with E = e1 w, |tanψ| ≤ |A| + K3 K2 q w/p_c
-                bound = e1 * w * (abs(a_dil) + p[P.K3] * p[P.K2] * q * w / max(x0, 1e-300))
-                if bound > 1e-6 * x0:
-                    return (ug, uf, u_star, uw, share, locked, COUPLED, u_rel, 0.0, 0.0, x0,
-                            dt * inv_rho_s / m_tot)
-            if coulomb:
+                coupled, x0 = _needs_coupled_solve(e, gc, p_b, load, u_star - u_wall, p)
+                if coupled:
+                    return (ug, uf, u_star, uw, share, locked, COUPLED, u_star - u_wall, 0.0,
+                            0.0, x0, dt * p[P.INV_RHO_S] / m_tot)
+            if int(p[P.MIX_LAW]) == COULOMB:
                 us = coulomb_velocity(u_star - u_wall, dt, load_m, p[P.MIX_P0]) + u_wall
             else:
                 # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h_γ (Eq. 85 on the shear thickness, as
                 # the dilatancy) and p the whole normal stress the grain contacts carry
                 # (ρ^s · load, the p_c of the dilatancy), so that μ p stays finite as p → 0
+                h_sh = shear_thickness(hm, hg, p[P.DIAM])
                 c_v = 3.0 * p[P.ETA] / (h_sh * p[P.RHO_S] * load)
                 return (ug, uf, u_star, uw, share, locked, FIXED_LOAD, u_star - u_wall,
                         load_m, c_v, 0.0, 0.0)

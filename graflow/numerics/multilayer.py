@@ -240,6 +240,100 @@ def _relative_flux(hw_m, hw_p, us_m, us_p, uw_m, uw_p, ap, am, inv, HR, f1):
 
 
 @njit(cache=True, error_model="numpy")
+def _clear_outside(H, HR, speed, fx, present, zeroed, fa, fb):
+    """Zero fluxes and speeds of the faces outside [fa, fb), and every face of a pair absent
+    now whose rows are not zero already (bit p of ``zeroed``)."""
+    ng = NG
+    n = H.shape[1] - 2 * ng
+    for r in range(2 * NPAIR):
+        H[r, ng - 1:fa] = 0.0
+        H[r, fb:ng + n] = 0.0
+    HR[ng - 1:fa] = 0.0
+    HR[fb:ng + n] = 0.0
+    speed[ng - 1:fa] = 0.0
+    speed[fb:ng + n] = 0.0
+    for p in range(NPAIR):
+        if not present & (1 << p) and not zeroed & (1 << p):
+            fx[U_M + p, :] = 0.0
+            fx[U_P + p, :] = 0.0
+            H[2 * p, :] = 0.0
+            H[2 * p + 1, :] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _inner_faces(UL, UR, gc_e, h_min, H, HR, speed, present, fx, weighted, fa, fb):
+    """The central-upwind fluxes of the faces [fa, fb) (Eqs. 72–78): one pair of one-sided
+    speeds a± per face from every present pair's velocity and the shared sound speed (with
+    the layer weights where ``weighted``), then each pair's flux and the relative flux R of
+    the mixture fluid; each quantity in a pass over the faces (vectorised loops)."""
+    ng = NG
+    # views shifted by s: their index NG − 1 is face fa; the right edge of face f is
+    # UL[:, f + 1] and its g cosζ gc_e[f + 1]
+    s = fa - (ng - 1)
+    f1 = fb - s
+    ap, am, inv = fx[AP, s:], fx[AM, s:], fx[INV, s:]
+    _face_totals(UR[HG, s:], UR[HF, s:], UR[HS, s:], UR[HW, s:], gc_e[s:], f1, fx[C_M, s:],
+                 fx[HMIX_M, s:])
+    _face_totals(UL[HG, s + 1:], UL[HF, s + 1:], UL[HS, s + 1:], UL[HW, s + 1:], gc_e[s:], f1,
+                 fx[C_P, s:], fx[HMIX_P, s:])
+    fx[AP, fa:fb] = 0.0
+    fx[AM, fa:fb] = 0.0
+    if weighted:
+        _layer_weights(UR[HG, s:], UR[HF, s:], UR[HS, s:], UR[HW, s:], UL[HG, s + 1:],
+                       UL[HF, s + 1:], UL[HS, s + 1:], UL[HW, s + 1:], h_min, fx[W_G, s:],
+                       fx[W_F, s:], fx[W_M, s:], f1)
+    for p in range(NPAIR):
+        if present & (1 << p):
+            _pair_speeds(UR[2 * p, s:], UR[2 * p + 1, s:], UL[2 * p, s + 1:],
+                         UL[2 * p + 1, s + 1:], fx[C_M, s:], fx[C_P, s:],
+                         fx[LAYER_OF[p], s:], weighted, h_min, fx[U_M + p, s:],
+                         fx[U_P + p, s:], ap, am, f1)
+    _face_weights(ap, am, speed[s:], inv, f1)
+    for p in range(NPAIR):
+        if present & (1 << p):
+            _pair_fluxes(UR[2 * p, s:], UR[2 * p + 1, s:], UL[2 * p, s + 1:],
+                         UL[2 * p + 1, s + 1:], fx[U_M + p, s:], fx[U_P + p, s:],
+                         fx[HMIX_M, s:], fx[HMIX_P, s:], p >= MIX_S,
+                         p == GRAIN or p == MIX_S, gc_e[s:], ap, am, inv, H[2 * p, s:],
+                         H[2 * p + 1, s:], f1)
+    _relative_flux(UR[2 * MIX_F, s:], UL[2 * MIX_F, s + 1:], fx[U_M + MIX_S, s:],
+                   fx[U_P + MIX_S, s:], fx[U_M + MIX_F, s:], fx[U_P + MIX_F, s:], ap, am,
+                   inv, HR[s:], f1)
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_face(E, j, f, sign, gc, h_min, weighted, H, HR, speed, hp_, up_):
+    """The flux of the wall face f whose inner edge is E[:, j] (its mirror the same
+    thicknesses, the normal velocity reversed, ``sign``): no mass, the momentum flux of the
+    edge's pressure and a wall speed a = max |ū| + w c over the pairs present."""
+    total = 0.0
+    for p in range(NPAIR):
+        hp = max(E[2 * p, j], 0.0)
+        total += hp
+        up_[p] = desingularised_velocity(hp, sign * E[2 * p + 1, j], h_min)
+        hp_[p] = hp
+    c = math.sqrt(gc * total)
+    hm = hp_[MIX_S] + hp_[MIX_F]
+    # the layer weights of the inner edge (its mirror has the same thicknesses); a is
+    # max |ū| + c over the pairs present where one layer is, bit for bit
+    threshold = min(h_min, max(hp_[GRAIN], max(hp_[FLUID], hm)))
+    inv = 1.0 / threshold if threshold > 0.0 else 0.0
+    a = 0.0
+    for p in range(NPAIR):
+        h_layer = hp_[p] if p < MIX_S else hm
+        w = layer_weight(h_layer, threshold, inv) if weighted else 1.0
+        if hp_[p] > 0.0:
+            a = max(a, abs(up_[p]) + w * c)
+    HR[f] = 0.0
+    for p in range(NPAIR):
+        press = hp_[p] * hp_[p] if p < MIX_S else hm * hp_[p]
+        q = hp_[p] * up_[p]
+        H[2 * p, f] = 0.0
+        H[2 * p + 1, f] = q * up_[p] + 0.5 * gc * press + a * q
+    speed[f] = a
+
+
+@njit(cache=True, error_model="numpy")
 def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, zeroed, fa, fb):
     """Central-upwind fluxes of all rows through the faces of the interior cells with one
     pair of one-sided speeds per face (Kurganov, Noelle & Petrova 2001). Grains (pairs 0 and
@@ -263,53 +357,9 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, ze
     # two layers or more somewhere: the layer weights act (else every weight is 1)
     layers = (present & 1) + ((present >> 1) & 1) + (1 if present & 12 else 0)
     weighted = layers > 1
-    for r in range(2 * NPAIR):
-        H[r, ng - 1:fa] = 0.0
-        H[r, fb:ng + n] = 0.0
-    HR[ng - 1:fa] = 0.0
-    HR[fb:ng + n] = 0.0
-    speed[ng - 1:fa] = 0.0
-    speed[fb:ng + n] = 0.0
-    for p in range(NPAIR):
-        if not present & (1 << p) and not zeroed & (1 << p):
-            fx[U_M + p, :] = 0.0
-            fx[U_P + p, :] = 0.0
-            H[2 * p, :] = 0.0
-            H[2 * p + 1, :] = 0.0
+    _clear_outside(H, HR, speed, fx, present, zeroed, fa, fb)
     if fb > fa:
-        # views shifted by s: their index NG − 1 is face fa; the right edge of face f is
-        # UL[:, f + 1] and its g cosζ gc_e[f + 1]
-        s = fa - (ng - 1)
-        f1 = fb - s
-        ap, am, inv = fx[AP, s:], fx[AM, s:], fx[INV, s:]
-        _face_totals(UR[HG, s:], UR[HF, s:], UR[HS, s:], UR[HW, s:], gc_e[s:], f1, fx[C_M, s:],
-                     fx[HMIX_M, s:])
-        _face_totals(UL[HG, s + 1:], UL[HF, s + 1:], UL[HS, s + 1:], UL[HW, s + 1:], gc_e[s:], f1,
-                     fx[C_P, s:], fx[HMIX_P, s:])
-        fx[AP, fa:fb] = 0.0
-        fx[AM, fa:fb] = 0.0
-        if weighted:
-            _layer_weights(UR[HG, s:], UR[HF, s:], UR[HS, s:], UR[HW, s:], UL[HG, s + 1:],
-                           UL[HF, s + 1:], UL[HS, s + 1:], UL[HW, s + 1:], h_min, fx[W_G, s:],
-                           fx[W_F, s:], fx[W_M, s:], f1)
-        for p in range(NPAIR):
-            if present & (1 << p):
-                _pair_speeds(UR[2 * p, s:], UR[2 * p + 1, s:], UL[2 * p, s + 1:],
-                             UL[2 * p + 1, s + 1:], fx[C_M, s:], fx[C_P, s:],
-                             fx[LAYER_OF[p], s:], weighted, h_min, fx[U_M + p, s:],
-                             fx[U_P + p, s:], ap, am, f1)
-        _face_weights(ap, am, speed[s:], inv, f1)
-        for p in range(NPAIR):
-            if present & (1 << p):
-                _pair_fluxes(UR[2 * p, s:], UR[2 * p + 1, s:], UL[2 * p, s + 1:],
-                             UL[2 * p + 1, s + 1:], fx[U_M + p, s:], fx[U_P + p, s:],
-                             fx[HMIX_M, s:], fx[HMIX_P, s:], p >= MIX_S,
-                             p == GRAIN or p == MIX_S, gc_e[s:], ap, am, inv, H[2 * p, s:],
-                             H[2 * p + 1, s:], f1)
-        _relative_flux(UR[2 * MIX_F, s:], UL[2 * MIX_F, s + 1:], fx[U_M + MIX_S, s:],
-                       fx[U_P + MIX_S, s:], fx[U_M + MIX_F, s:], fx[U_P + MIX_F, s:], ap, am,
-                       inv, HR[s:], f1)
-    hp_, up_ = fx[WALL_H], fx[WALL_U]
+        _inner_faces(UL, UR, gc_e, h_min, H, HR, speed, present, fx, weighted, fa, fb)
     for end in range(2):
         code = left if end == 0 else right
         if code != WALL:
@@ -317,32 +367,9 @@ def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, ze
         f = ng - 1 if end == 0 else ng + n - 1
         if f < fa or f >= fb:
             continue  # an empty wall cell: no flux (zeroed above)
-        j = ng if end == 0 else f
-        E = UL if end == 0 else UR
-        sign = -1.0 if end == 0 else 1.0
-        gc = gc_e[f + 1]
-        total = 0.0
-        for p in range(NPAIR):
-            hp = max(E[2 * p, j], 0.0)
-            total += hp
-            up_[p] = desingularised_velocity(hp, sign * E[2 * p + 1, j], h_min)
-            hp_[p] = hp
-        c = math.sqrt(gc * total)
-        hm = hp_[MIX_S] + hp_[MIX_F]
-        # the layer weights of the inner edge (its mirror has the same thicknesses); a is
-        # max |ū| + c over the pairs present where one layer is, bit for bit
-        threshold = min(h_min, max(hp_[GRAIN], max(hp_[FLUID], hm)))
-        inv = 1.0 / threshold if threshold > 0.0 else 0.0
-        a = 0.0
-        for p in range(NPAIR):
-            h_layer = hp_[p] if p < MIX_S else hm
-            w = layer_weight(h_layer, threshold, inv) if weighted else 1.0
-            if hp_[p] > 0.0:
-                a = max(a, abs(up_[p]) + w * c)
-        HR[f] = 0.0
-        for p in range(NPAIR):
-            press = hp_[p] * hp_[p] if p < MIX_S else hm * hp_[p]
-            q = hp_[p] * up_[p]
-            H[2 * p, f] = 0.0
-            H[2 * p + 1, f] = q * up_[p] + 0.5 * gc * press + a * q
-        speed[f] = a
+        if end == 0:
+            _wall_face(UL, ng, f, -1.0, gc_e[f + 1], h_min, weighted, H, HR, speed,
+                       fx[WALL_H], fx[WALL_U])
+        else:
+            _wall_face(UR, f, f, 1.0, gc_e[f + 1], h_min, weighted, H, HR, speed,
+                       fx[WALL_H], fx[WALL_U])

@@ -51,15 +51,24 @@ class Parameter(_Model):
     low: float = Field(description="lower bound")
     high: float = Field(description="upper bound")
     scale: Literal["linear", "log"] = Field("linear", description="sampling scale")
+    runs: list[str] | None = Field(None, description="the runs it acts on (default: every "
+                                                     "run; e.g. not a pure-fluid run for a "
+                                                     "grain parameter)")
 
 
 class MeasurementSpec(_Model):
     run: str = Field(description="the run the curve belongs to")
-    curve: str = Field(description="CSV of the measured curve (with its provenance sidecar), "
-                                   "relative to the spec")
-    kind: Literal["front_error", "gauge_error", "profile_error", "runout_error"] = Field(
-        description="graflow.comparison metric")
+    curve: str | None = Field(None, description="CSV of the measured curve (with its "
+                                                "provenance sidecar), relative to the spec "
+                                                "(not for case_fronts)")
+    kind: Literal["front_error", "gauge_error", "profile_error", "runout_error",
+                  "case_fronts"] = Field(
+        description="graflow.comparison metric, or case_fronts: the case's own front scores "
+                    "of the run against its measured record (CASE.scores)")
     threshold: float = Field(1e-3, gt=0, description="flow height of a front, in m")
+    phases: list[Literal["fluid", "grain"]] = Field(
+        ["fluid", "grain"], description="case_fronts: the fronts scored (a phase the run "
+                                        "has no front of is left out)")
 
 
 class DesignSpec(_Model):
@@ -128,7 +137,17 @@ class _Problem:
                      for k, p in spec.parameters.items() if p.scale == "log" and p.low <= 0]
         if problems:
             raise SweepSpecError(problems)
+        self.case = None  # the case instance, for case_fronts
         self.runs = self._run_maps(spec, root)
+        problems = [f"parameters.{k}.runs: {', '.join(sorted(set(p.runs) - set(self.runs)))} "
+                    f"not among the runs ({', '.join(self.runs)})"
+                    for k, p in spec.parameters.items() if p.runs and set(p.runs) - set(self.runs)]
+        problems += [f"measurements: case_fronts needs a case (base is a scene file)"
+                     for m in spec.measurements if m.kind == "case_fronts" and self.case is None]
+        problems += [f"measurements: {m.kind} of run {m.run} needs a curve"
+                     for m in spec.measurements if m.kind != "case_fronts" and not m.curve]
+        if problems:
+            raise SweepSpecError(problems)
         measured = [m.run for m in spec.measurements]
         unknown = sorted({r for r in measured + spec.test_runs + (spec.fit_runs or [])
                           if r not in self.runs})
@@ -141,6 +160,9 @@ class _Problem:
             raise SweepSpecError(["fit_runs: no fitted run has measurements"])
         self.curves = []
         for m in spec.measurements:
+            if m.kind == "case_fronts":
+                self.curves.append((m, None))
+                continue
             path = Path(m.curve) if Path(m.curve).is_absolute() else root / m.curve
             try:
                 self.curves.append((m, load_curve(path)))
@@ -154,15 +176,17 @@ class _Problem:
                     raise SweepSpecError([f"parameters at {dict(zip(self.paths, corner))}, "
                                           f"run {run}: {line}" for line in exc.errors]) from None
 
-    @staticmethod
-    def _run_maps(spec: CalibrationSpec, root: Path) -> dict[str, dict]:
+    def _run_maps(self, spec: CalibrationSpec, root: Path) -> dict[str, dict]:
         from graflow.sweep.spec import SweepSpec
 
-        if spec.case is not None and spec.runs is None:
+        if spec.case is not None:
             from graflow.campaign.cases import build_case
 
             built = build_case(spec.case.name, spec.case.cells)
-            return {run: scene.model_dump(mode="json") for run, scene in built.scenes.items()}
+            self.case = built.case
+            if spec.runs is None:
+                return {run: scene.model_dump(mode="json")
+                        for run, scene in built.scenes.items()}
         shim = SweepSpec(base=spec.base, case=spec.case, axes={"title": ["x"]})
         base, _label = _base_mapping(shim, root)
         out = {}
@@ -181,8 +205,34 @@ class _Problem:
 
         data = copy.deepcopy(self.runs[run])
         for path, value in zip(self.paths, theta):
-            _set_path(data, path, float(value))
+            if self.acts_on(path, run):
+                _set_path(data, path, float(value))
         return parse_scene(data)
+
+    def acts_on(self, path: str, run: str) -> bool:
+        runs = self.spec.parameters[path].runs
+        return runs is None or run in runs
+
+    def default(self, path: str) -> float | None:
+        """The value of ``path`` in the runs' own scenes (the unfitted default; None when
+        the runs it acts on disagree or lack it)."""
+        from graflow.schemas.loading import parse_scene
+
+        values = set()
+        for run in self.runs:
+            if not self.acts_on(path, run):
+                continue
+            node: Any = json.loads(parse_scene(self.runs[run]).to_json())
+            for part in path.split("."):
+                if isinstance(node, list) and part.lstrip("-").isdigit():
+                    node = node[int(part)] if -len(node) <= int(part) < len(node) else None
+                elif isinstance(node, dict):
+                    node = node.get(part)
+                else:
+                    node = None
+            values.add(node)
+        return float(values.pop()) if len(values) == 1 and isinstance(
+            next(iter(values)), (int, float)) else None
 
     def to_unit(self, theta):
         t = np.where(self.log, np.log(np.maximum(theta, 1e-300)), theta)
@@ -197,9 +247,10 @@ class _Problem:
         t = lo + u * (hi - lo)
         return np.where(self.log, np.exp(t), t)
 
-    def misfit(self, records: dict, runs) -> tuple[float, int]:
+    def misfit(self, records: dict, runs, detail: list | None = None) -> tuple[float, int]:
         """``(sum of squares, points)`` of the runs' results against their curves
-        (``inf`` where a run did not complete or a metric could not be computed)."""
+        (``inf`` where a run did not complete or a metric could not be computed);
+        ``detail`` gets one ``{run, kind, phase, rms, points}`` per score."""
         from graflow import comparison
         from graflow.io import gauge_dataset, to_dataset
 
@@ -211,6 +262,12 @@ class _Problem:
             if record.status != "completed" or record.result is None:
                 return math.inf, 0
             ds = to_dataset(record.result)
+            if m.kind == "case_fronts":
+                sse, n = self._case_fronts(m, ds, detail)
+                if not math.isfinite(sse):
+                    return math.inf, 0
+                total, points = total + sse, points + n
+                continue
             if m.kind == "gauge_error":
                 score = comparison.gauge_error(gauge_dataset(record.result), curve,
                                                m.threshold)
@@ -227,7 +284,34 @@ class _Problem:
             if not math.isfinite(rms):
                 return math.inf, 0
             total, points = total + n * rms ** 2, points + n
+            if detail is not None:
+                detail.append({"run": m.run, "kind": m.kind, "phase": None, "rms": rms,
+                               "points": n})
         return total, points
+
+    def _case_fronts(self, m: MeasurementSpec, ds, detail) -> tuple[float, int]:
+        """The case's front scores of run ``m.run``: the squared errors of every scored
+        frame of each phase (camera mean), a frame where the measured front is seen but
+        the model's has vanished counting with the front's whole travel as its error."""
+        scores = self.case.scores(m.run, ds)
+        if scores is None:
+            return math.inf, 0
+        total, points = 0.0, 0
+        for phase in m.phases:
+            score = scores.get(phase)
+            if score is None:  # no such front in this run (a pure-fluid run's grains)
+                continue
+            if score.get("status") != "ok" or not math.isfinite(score["rms"]):
+                return math.inf, 0
+            n, vanished = int(score["n_scored"]), int(score.get("n_vanished", 0))
+            sse = n * score["rms"] ** 2 + vanished * float(score["travel"]) ** 2
+            total, points = total + sse, points + n + vanished
+            if detail is not None:
+                detail.append({"run": m.run, "kind": m.kind, "phase": phase,
+                               "rms": math.sqrt(sse / (n + vanished)) if n + vanished else None,
+                               "points": n + vanished, "vanished": vanished,
+                               "rms_rel": score.get("rms_rel")})
+        return (total, points) if points else (math.inf, 0)
 
 
 def calibrate(spec: CalibrationSpec | str | Path, out_dir: str | Path, *,
@@ -312,13 +396,25 @@ def calibrate(spec: CalibrationSpec | str | Path, out_dir: str | Path, *,
         edge = [bool(np.isclose(lo[k], problem.low[k]) or np.isclose(hi[k], problem.high[k]))
                 for k in range(p)]
 
-        test = {}
+        def score(runs: list[str], values: np.ndarray | None, phase: str) -> dict:
+            """The runs scored with the fitted values (None: the runs' own scenes, the
+            unfitted defaults)."""
+            from graflow.schemas.loading import parse_scene
+
+            scenes = {run: (problem.scene(run, values) if values is not None
+                            else parse_scene(problem.runs[run])) for run in runs}
+            records = engine.run(scenes, phase=phase)
+            detail: list[dict] = []
+            sse, n = problem.misfit(records, runs, detail)
+            return {"runs": runs, "rms": math.sqrt(sse / n) if n and math.isfinite(sse)
+                    else None, "points": n, "scores": detail}
+
+        fit_scores = score(problem.fit, theta, "fit runs")
+        test = score(spec.test_runs, theta, "test runs") if spec.test_runs else {}
+        defaults = {"values": {path: problem.default(path) for path in problem.paths},
+                    "fit": score(problem.fit, None, "default runs")}
         if spec.test_runs:
-            scenes = {run: problem.scene(run, theta) for run in spec.test_runs}
-            records = engine.run(scenes, phase="test runs")
-            sse, n_test = problem.misfit(records, spec.test_runs)
-            test = {"runs": spec.test_runs, "rms": math.sqrt(sse / n_test) if n_test else None,
-                    "points": n_test}
+            defaults["test"] = score(spec.test_runs, None, "default runs")
         summary_engine = engine.summary
 
     fitted = {path: {"value": float(theta[k]), "low": float(lo[k]), "high": float(hi[k]),
@@ -330,8 +426,9 @@ def calibrate(spec: CalibrationSpec | str | Path, out_dir: str | Path, *,
         "title": spec.title, "spec": json.loads(spec.model_dump_json()),
         "fit_runs": problem.fit, "objective": "RMS misfit over the fit runs' measured points",
         "fit": {"rms": math.sqrt(s_min / points), "points": points, "sse": s_min,
-                "confidence": spec.confidence, "sse_limit": limit},
-        "parameters": fitted, "test": test,
+                "confidence": spec.confidence, "sse_limit": limit,
+                "scores": fit_scores["scores"]},
+        "parameters": fitted, "test": test, "defaults": defaults,
         "optimizer": {"method": spec.optimizer.method, "success": bool(result.success),
                       "message": str(result.message), "evaluations": int(result.nfev)},
         "evaluations": evaluations,
@@ -430,6 +527,27 @@ def _report(summary: dict, plots: list[str]) -> str:
                         if test["rms"] is not None else "not computable"))
     else:
         lines.append("No held-out runs (test_runs): the fit is not scored on unseen data.")
+    defaults = summary.get("defaults")
+    if defaults:
+        values = ", ".join(f"{p} = {'—' if v is None else format(v, '.5g')}"
+                           for p, v in defaults["values"].items())
+        rms = lambda d: "—" if not d or d.get("rms") is None else f"{d['rms']:.4g}"
+        lines += ["", f"Unfitted defaults (the runs' own scenes: {values}): RMS misfit "
+                  f"{rms(defaults['fit'])} on the fit runs"
+                  + (f", {rms(defaults.get('test'))} on the held-out runs" if test else "")
+                  + "."]
+    rows = [("fitted", "fit", r) for r in summary["fit"].get("scores", [])]
+    rows += [("fitted", "held out", r) for r in (test or {}).get("scores", [])]
+    if defaults:
+        rows += [("default", "fit", r) for r in defaults["fit"].get("scores", [])]
+        rows += [("default", "held out", r) for r in (defaults.get("test") or {}).get(
+            "scores", [])]
+    if rows:
+        lines += ["", "| values | run | role | score | phase | RMS | points |",
+                  "|---|---|---|---|---|---:|---:|"]
+        lines += [f"| {v} | {r['run']} | {role} | {r['kind']} | {r.get('phase') or '—'} | "
+                  f"{'—' if r['rms'] is None else format(r['rms'], '.4g')} | {r['points']} |"
+                  for v, role, r in rows]
     opt = summary["optimizer"]
     lines += ["", f"Optimiser {opt['method']}: {opt['message']} ({opt['evaluations']} "
               f"evaluations); {len(summary['evaluations'])} evaluations in all.", ""]

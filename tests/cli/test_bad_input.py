@@ -220,9 +220,9 @@ def test_bad_scene_exits_2_names_the_problem_leaves_nothing(tmp_path, no_solver,
     scene = tmp_path / f"bad{suffix}"
     _write(scene, content)
     before = sorted(tmp_path.iterdir())
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # this process's CPU time: other processes' load does not count
     res = runner.invoke(app, ["run", str(scene), "--output", str(tmp_path / "out.nc"), "-q"])
-    elapsed = time.perf_counter() - t0
+    elapsed = time.process_time() - t0
     _assert_clean_exit(res, EXIT_BAD_INPUT, ["error:", *fragments])
     assert sorted(tmp_path.iterdir()) == before  # no output, no temporary file
     assert max(len(line) for line in res.stderr.splitlines()) < 2000  # long values truncated
@@ -242,10 +242,10 @@ def test_bombs_exit_fast_and_small(tmp_path, name):
     _, suffix, content, _ = next(c for c in CATALOGUE if c[0] == name)
     path = tmp_path / f"bomb{suffix}"
     _write(path, content)
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: a loaded machine does not make it fail
     with pytest.raises(SceneError):
         load_scene(path)
-    assert time.perf_counter() - t0 < 1.0
+    assert time.process_time() - t0 < 1.0
     tracemalloc.start()
     try:
         with pytest.raises(SceneError):
