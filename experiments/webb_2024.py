@@ -570,10 +570,79 @@ class Webb2024(ExperimentCase):
         release-delay, front-definition and open-parameter sensitivities, the front plots
         (written under plots/<case>/ from the runs' NetCDF files)."""
         try:
-            return _sections(self, entry, rows, Path(out_dir))
+            lines = _sections(self, entry, rows, Path(out_dir))
         except Exception as exc:  # noqa: BLE001 - the rest of the report still matters
-            return ["### Fronts against the measurements", "",
-                    f"⚠ the section could not be written: {type(exc).__name__}: {exc}"]
+            lines = ["### Fronts against the measurements", "",
+                     f"⚠ the section could not be written: {type(exc).__name__}: {exc}"]
+        return lines + calibration_lines(calibration_file())
+
+
+def calibration_file() -> Path:
+    """The calibration result of the case shipped with it
+    (``calibration/webb-2024/calibration.json`` next to this module: what
+    ``graflow calibrate calibration/webb-2024.yaml`` wrote)."""
+    return Path(__file__).resolve().parent / "calibration" / "webb-2024" / "calibration.json"
+
+
+def calibration_lines(path: Path) -> list[str]:
+    """The report's calibration section from a ``graflow calibrate`` result (nothing when
+    there is none): the fitted values with their uncertainty, set apart from the unfitted
+    defaults the rest of the report uses, and the scores of the fit and held-out runs with
+    either."""
+    import json
+
+    try:
+        summary = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return []
+    except (OSError, ValueError) as exc:
+        return ["### Calibration (fitted values; not used above)", "",
+                f"⚠ the calibration result {path} could not be read: {exc}", ""]
+    fit, test = summary["fit"], summary.get("test") or {}
+    defaults = summary.get("defaults") or {}
+    spec = summary.get("spec") or {}
+    cells = (spec.get("case") or {}).get("cells")
+    cm = lambda v: "—" if v is None else f"{v * 100:.3g}"
+    lines = ["### Calibration (fitted values; not used above)", "",
+             "Everything above runs the case's **unfitted defaults** (the docstring's "
+             "choices). Separately, `graflow calibrate` fitted "
+             + ", ".join(f"`{p}`" for p in summary["parameters"])
+             + f" on {', '.join(summary['fit_runs'])} only"
+             + (f" ({cells} cells)" if cells else "") + ", minimising the RMS front-radius "
+             "error over every scored frame of its fluid and grain fronts (the case's own "
+             "scores, camera mean, whole record; a vanished model front counts with the "
+             "front's travel), and scored the fitted values on runs not used for the fit: "
+             + (", ".join(test.get("runs", [])) or "none") + ". The values below are not "
+             "the case's defaults; rerun the campaign with them to use them.", "",
+             "| parameter | unfitted default | fitted | 95 % region | bounds |",
+             "|---|---:|---:|---|---|"]
+    for name, f in summary["parameters"].items():
+        d = (defaults.get("values") or {}).get(name)
+        edge = " (reaches a bound)" if f.get("region_reaches_a_bound") else ""
+        lines.append(f"| `{name}` | {'—' if d is None else format(d, '.4g')} | "
+                     f"{f['value']:.4g} ± {f['uncertainty']:.2g} | "
+                     f"[{f['low']:.4g}, {f['high']:.4g}]{edge} | "
+                     f"[{f['bounds'][0]:g}, {f['bounds'][1]:g}] |")
+    lines += ["", "RMS front-radius error [cm] with either set of values:", "",
+              "| run | role | phase | unfitted defaults | fitted |", "|---|---|---|---:|---:|"]
+    fitted_scores = [("fit", r) for r in fit.get("scores", [])] + [
+        ("held out", r) for r in test.get("scores", [])]
+    default_scores = {(r["run"], r.get("phase")): r for r in
+                      (defaults.get("fit") or {}).get("scores", [])
+                      + (defaults.get("test") or {}).get("scores", [])}
+    for role, r in fitted_scores:
+        d = default_scores.get((r["run"], r.get("phase"))) or {}
+        lines.append(f"| {r['run']} | {role} | {r.get('phase') or '—'} | "
+                     f"{cm(d.get('rms'))} | {cm(r.get('rms'))} |")
+    total = lambda d: cm((d or {}).get("rms"))
+    lines += ["", f"All fronts of the fit runs: {total(defaults.get('fit'))} cm with the "
+              f"defaults, {cm(fit.get('rms'))} cm fitted; of the held-out runs: "
+              f"{total(defaults.get('test'))} cm with the defaults, {total(test)} cm fitted. "
+              "The uncertainty is the extent of the confidence region of nonlinear least "
+              "squares, which counts every frame as an independent measurement: successive "
+              "frames are correlated, so it understates the real uncertainty; a region that "
+              "reaches a bound means the data want a value beyond it.", ""]
+    return lines
 
 
 def _volume_rows(code, ds) -> list[dict]:

@@ -83,3 +83,76 @@ def test_calibration_spec_errors_exit_2(tmp_path):
     res = runner.invoke(app, ["calibrate", str(spec), "-w", "0"])
     assert res.exit_code == 2 and "parameters.fluid.manning_n: low must be < high" in res.stderr
     assert "Traceback" not in res.output
+
+
+def test_case_fronts_counts_every_scored_frame_and_a_vanished_front_at_its_travel():
+    import math
+
+    from graflow.sweep.calibrate import MeasurementSpec, _Problem
+
+    class Case:  # the scores of Webb2024.scores for a run with both fronts
+        def scores(self, run, ds):
+            return {"fluid": {"status": "ok", "rms": 0.02, "n_scored": 10, "n_vanished": 2,
+                              "travel": 0.1, "rms_rel": 0.2},
+                    "grain": {"status": "ok", "rms": 0.01, "n_scored": 10, "n_vanished": 0,
+                              "travel": 0.05, "rms_rel": 0.2}, "lead": None}
+
+    problem = _Problem.__new__(_Problem)
+    problem.case = Case()
+    detail = []
+    sse, n = problem._case_fronts(MeasurementSpec(run="r", kind="case_fronts"), None, detail)
+    assert n == 22 and math.isclose(sse, 10 * 0.02 ** 2 + 2 * 0.1 ** 2 + 10 * 0.01 ** 2)
+    assert [d["phase"] for d in detail] == ["fluid", "grain"] and detail[0]["vanished"] == 2
+    only = problem._case_fronts(MeasurementSpec(run="r", kind="case_fronts",
+                                                phases=["grain"]), None, None)
+    assert only == (10 * 0.01 ** 2, 10)
+
+
+SYNTHETIC = {
+    "title": "synthetic", "fit_runs": ["20210816_04g_010w_050_050_001"],
+    "spec": {"case": {"name": "webb-2024", "cells": 200}},
+    "fit": {"rms": 0.0195, "points": 268, "scores": [
+        {"run": "20210816_04g_010w_050_050_001", "kind": "case_fronts", "phase": "fluid",
+         "rms": 0.018, "points": 134}]},
+    "parameters": {"fluid.manning_n": {"value": 0.0996, "low": 0.0995, "high": 0.1,
+                                       "uncertainty": 0.0004, "region_reaches_a_bound": True,
+                                       "bounds": [0.0, 0.1]}},
+    "test": {"runs": ["20210816_08g_010w_050_050_001"], "rms": 0.0218, "points": 370,
+             "scores": [{"run": "20210816_08g_010w_050_050_001", "kind": "case_fronts",
+                         "phase": "fluid", "rms": 0.0076, "points": 185}]},
+    "defaults": {"values": {"fluid.manning_n": 0.01},
+                 "fit": {"rms": 0.0623, "scores": [
+                     {"run": "20210816_04g_010w_050_050_001", "phase": "fluid",
+                      "rms": 0.0787}]},
+                 "test": {"rms": 0.0368, "scores": [
+                     {"run": "20210816_08g_010w_050_050_001", "phase": "fluid",
+                      "rms": 0.0486}]}},
+}
+
+
+def test_the_webb_report_shows_a_calibration_result_apart_from_the_defaults(tmp_path,
+                                                                            monkeypatch):
+    from graflow.experiments import webb_2024
+
+    path = write(tmp_path / "calibration.json", SYNTHETIC)
+    lines = webb_2024.calibration_lines(path)
+    text = "\n".join(lines)
+    assert lines[0] == "### Calibration (fitted values; not used above)"
+    assert "**unfitted defaults**" in text and "not the case's defaults" in text
+    assert "| `fluid.manning_n` | 0.01 | 0.0996 ± 0.0004 | [0.0995, 0.1] (reaches a bound) " \
+           "| [0, 0.1] |" in text
+    assert "| 20210816_04g_010w_050_050_001 | fit | fluid | 7.87 | 1.8 |" in text
+    assert "| 20210816_08g_010w_050_050_001 | held out | fluid | 4.86 | 0.76 |" in text
+    assert "of the held-out runs: 3.68 cm with the defaults, 2.18 cm fitted" in text
+    assert "(200 cells)" in text and "runs not used for the fit: " \
+           "20210816_08g_010w_050_050_001" in text
+    assert webb_2024.calibration_lines(tmp_path / "none.json") == []
+    # the case's report section ends with it when the result is there
+    monkeypatch.setattr(webb_2024, "calibration_file", lambda: path)
+    section = webb_2024.Webb2024().report_sections({"name": "webb-2024", "runs": {}}, [],
+                                                   tmp_path)
+    assert section[0] == "### Fronts against the measurements"
+    assert section[-len(lines):] == lines
+    # the shipped result is the one the case reports by default
+    shipped = webb_2024.calibration_file()
+    assert shipped.is_file() and webb_2024.calibration_lines(shipped)[0] == lines[0]
