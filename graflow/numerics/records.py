@@ -1,0 +1,188 @@
+"""Typed records the kernels take: the state, the work arrays, the bed geometry, the closure
+parameters, the scheme's controls and the gauge buffers, each one named tuple.
+
+The solver builds them once per run (:mod:`graflow.solver`, :mod:`graflow.two_phase`); numba
+passes a named tuple of arrays and floats to a jitted function as one typed argument and
+reads its fields as it reads local variables, so a record costs nothing in the per-cell loops
+(measured: docs/numerics.md, "Records at the kernel boundary"). Field names are those of
+the model documentation: long names for what the scene declares, the paper's symbols for the
+kernel arrays (``h``, ``q``, ``gc_c`` = g cosζ at cells).
+
+Single medium (:mod:`graflow.numerics.stepper`):
+
+- :class:`LayerState` ``(h, q)``: thickness and momentum with ghost cells.
+- :class:`LayerWork`: the stage buffers, edge values, fluxes, face speeds, Manning's k
+  and the failure record ``bad`` (:mod:`graflow.numerics.rows` ``BAD_*``).
+- :class:`BedGeometry`: the bed and the domain (graflow.grid.Grid1D), shared by both paths.
+- :class:`LayerFriction`: the basal friction law's code and each law's parameters in their
+  own field (:data:`graflow.physics.laws.FRICTION_LAWS`; a law reads only its own fields).
+- :class:`LayerScheme`: what the numerics section sets (limiter, Courant number, h_min, g,
+  stages, halvings) and whether the faces are static (grains) or hydrodynamic (fluid).
+- :class:`LayerGauges`: the stations' cells and weights, sampling times, records and the
+  two sample buffers around a sampling instant.
+
+Two phases (:mod:`graflow.numerics.mixture_stepper`): :class:`StackWork`,
+:class:`StackGeometry`, :class:`StackScheme` and :class:`StackGauges`; the state is the
+8-row array ``U`` itself (:mod:`graflow.numerics.rows`), the closures the flat vector ``p``
+of :mod:`graflow.numerics.mixture_params` (docs/numerics.md says why it stays flat).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+
+class LayerState(NamedTuple):
+    """The single-medium state: ``h`` thickness [m], ``q`` = h ū momentum [m² s⁻¹], both
+    with ghost cells."""
+
+    h: np.ndarray
+    q: np.ndarray
+
+
+class LayerWork(NamedTuple):
+    """Scratch of the single-medium stepper (each of n + 2 ng cells but the faces' n + 1 …):
+    stage results (h1, q1), (h2, q2); edge values hl, hr, ql, qr; fluxes Hh, Hq; face speeds;
+    Manning's k per cell ``kf``; the failure record ``bad`` (BAD_CELL, BAD_BUFFER)."""
+
+    h1: np.ndarray
+    q1: np.ndarray
+    h2: np.ndarray
+    q2: np.ndarray
+    hl: np.ndarray
+    hr: np.ndarray
+    ql: np.ndarray
+    qr: np.ndarray
+    Hh: np.ndarray
+    Hq: np.ndarray
+    speed: np.ndarray
+    kf: np.ndarray
+    bad: np.ndarray
+
+
+class BedGeometry(NamedTuple):
+    """The bed and domain of :class:`graflow.grid.Grid1D`: g sinζ and g cosζ at cells
+    (gs_c, gc_c) and edges (gc_e), the curvature κ at cells, the axisymmetric face weights
+    r_e, 1/r at cells, the hoop coefficient, the bed's tangential velocity u_wall, the wall
+    offsets and boundary codes of both ends, and the cell size dx."""
+
+    gs_c: np.ndarray
+    gc_c: np.ndarray
+    gc_e: np.ndarray
+    kappa_c: np.ndarray
+    r_e: np.ndarray
+    inv_r_c: np.ndarray
+    hoop: np.ndarray
+    u_wall: np.ndarray
+    wall_offset_left: np.ndarray
+    wall_offset_right: np.ndarray
+    left: int
+    right: int
+    dx: float
+
+
+class LayerFriction(NamedTuple):
+    """The basal friction of one layer: the registry code ``law`` and each law's kernel
+    parameters (graflow.physics.laws): manning_n (Manning), tan_delta (Coulomb), mu1, mu2,
+    i0, diameter, volume_fraction (μ(I)); fields a law does not use are 0."""
+
+    law: int
+    manning_n: float
+    tan_delta: float
+    mu1: float
+    mu2: float
+    i0: float
+    diameter: float
+    volume_fraction: float
+
+
+class LayerScheme(NamedTuple):
+    """The numerics of a single-medium run: limiter θ, Courant number, h_min, gravity g,
+    static faces (grains: no hydrostatic speed at rest), Runge–Kutta stages (1, 2, 3) and the
+    most halvings of a step."""
+
+    limiter_theta: float
+    courant: float
+    h_min: float
+    gravity: float
+    static_faces: bool
+    stages: int
+    max_step_halvings: int
+
+
+class LayerGauges(NamedTuple):
+    """Gauge stations of a single-medium run: left cell index ``idx`` and weight ``wgt`` of
+    each station, the sampling ``times``, the records ``h`` and ``u`` (station × time) and the
+    samples (h0, u0) before and (h1, u1) after a step."""
+
+    idx: np.ndarray
+    wgt: np.ndarray
+    times: np.ndarray
+    h: np.ndarray
+    u: np.ndarray
+    h0: np.ndarray
+    u0: np.ndarray
+    h1: np.ndarray
+    u1: np.ndarray
+
+
+class StackGeometry(NamedTuple):
+    """The bed and domain as the two-phase kernels take them: the fields of
+    :class:`BedGeometry` with the per-cell weights packed in one array ``geo`` (rows
+    :mod:`graflow.numerics.rows` ``GEO_*``: face weight r_e, 1/r, hoop coefficient, u_wall;
+    one column more than cells)."""
+
+    gs_c: np.ndarray
+    gc_c: np.ndarray
+    gc_e: np.ndarray
+    kappa_c: np.ndarray
+    geo: np.ndarray
+    wall_offset_left: np.ndarray
+    wall_offset_right: np.ndarray
+    left: int
+    right: int
+    dx: float
+
+
+class StackScheme(NamedTuple):
+    """The numerics of a two-phase run the parameter vector does not hold: limiter θ,
+    Courant number, Runge–Kutta stages and the most halvings of a step."""
+
+    limiter_theta: float
+    courant: float
+    stages: int
+    max_step_halvings: int
+
+
+class StackWork(NamedTuple):
+    """Scratch of the two-phase stepper: stage results U1, U2; edge values UL, UR; fluxes H;
+    face values R of h^m φ^f (ū^s − ū^f); face speeds; the flux scratch ``sc``
+    (multilayer.N_FX rows); the per-cell scratch ``kf`` (mixture_stepper.N_KF rows); one
+    cell's 8 values ``e``; the failure record ``bad`` (BAD_CELL, BAD_BUFFER, BAD_ROW)."""
+
+    U1: np.ndarray
+    U2: np.ndarray
+    UL: np.ndarray
+    UR: np.ndarray
+    H: np.ndarray
+    R: np.ndarray
+    speed: np.ndarray
+    sc: np.ndarray
+    kf: np.ndarray
+    e: np.ndarray
+    bad: np.ndarray
+
+
+class StackGauges(NamedTuple):
+    """Gauge stations of a two-phase run: ``idx``, ``wgt``, ``times`` as
+    :class:`LayerGauges`, the records ``out`` (8 rows × station × time) and the samples
+    before (s0) and after (s1) a step."""
+
+    idx: np.ndarray
+    wgt: np.ndarray
+    times: np.ndarray
+    out: np.ndarray
+    s0: np.ndarray
+    s1: np.ndarray
