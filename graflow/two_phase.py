@@ -9,14 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from graflow.binding import Gauges, finish_run, grain_law, integrator
+from graflow.binding import Gauges, finish_run, integrator
 from graflow.grid import Grid1D
 from graflow.numerics import mixture_params as MP
 from graflow.numerics import mixture_stepper as ms
 from graflow.numerics import stepper
+from graflow.numerics.records import StackGauges, StackGeometry, StackScheme, StackWork
 from graflow.numerics.rows import (GEO_HOOP, GEO_INV_R, GEO_R_FACE, GEO_U_WALL, HF, HG, HS, HW,
                                    N_GEO, QF, QG, QS, QW)
-from graflow.physics.laws import MIXTURE_BED, bind_friction
+from graflow.physics.laws import BY_CODE, COULOMB, GRAIN_BED, MIXTURE_BED, bind_friction
 from graflow.physics.mixture import KOZENY_CARMAN
 from graflow.result import FailureDiagnostic, RunResult
 
@@ -40,12 +41,18 @@ def parameters(scene) -> np.ndarray:
     p[MP.G], p[MP.H_MIN] = num.gravity, num.h_min
     p[MP.PHI_G], p[MP.RHO_S], p[MP.DIAM] = grains.volume_fraction, grains.density, grains.diameter
     p[MP.RHO_F], p[MP.ETA], p[MP.MANNING] = fluid.density, fluid.viscosity, fluid.manning_n
-    law, params = grain_law(scene) if scene.grains else (stepper.COULOMB, (0.5, 0, 0, 0, 0))
+    # each law's parameters in the slots of their registry names (the grains' diameter and
+    # volume fraction of μ(I) are DIAM and PHI_G)
+    law, params = (bind_friction(GRAIN_BED, scene.grains.rheology, scene.grains)
+                   if scene.grains else (COULOMB, (0.5,)))
     p[MP.GRAIN_LAW] = law
-    p[MP.GRAIN_P0], p[MP.GRAIN_P1], p[MP.GRAIN_P2] = params[:3]
+    for par, value in zip(BY_CODE[law].parameters, params):
+        if par.name in MP.GRAIN_SLOTS:
+            p[MP.GRAIN_SLOTS[par.name]] = value
     law, params = bind_friction(MIXTURE_BED, mix.rheology)
     p[MP.MIX_LAW] = law
-    p[[MP.MIX_P0, MP.MIX_P1, MP.MIX_P2][:len(params)]] = params
+    for par, value in zip(BY_CODE[law].parameters, params):
+        p[MP.MIX_SLOTS[par.name]] = value
     p[MP.PHI_C], p[MP.K2], p[MP.K3], p[MP.K4] = (mix.critical_volume_fraction, mix.k2, mix.k3,
                                                  mix.k4)
     p[MP.PHI_MAX], p[MP.DILATANCY] = mix.max_volume_fraction, float(mix.dilatancy)
@@ -122,20 +129,28 @@ class TwoPhaseStepper:
         self.g_out = np.zeros((ms.ROWS, len(self.gauges.names), len(self.gauges.times)))
         self.gs0, self.gs1 = (np.zeros((ms.ROWS, len(self.gauges.names))) for _ in range(2))
         self.stages = stepper.STAGES[integrator(scene)]
+        # the kernel's records (graflow.numerics.records), built once per run on the arrays
+        # above (the kernel works in place on them)
+        w, num, g = self.w, self.num, self.gauges
+        self.records = (
+            StackWork(w["U1"], w["U2"], w["UL"], w["UR"], w["H"], w["R"], w["speed"], w["sc"],
+                      w["kf"], w["e"], self.bad),
+            StackGeometry(grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, geo,
+                          grid.wall_offset_left, grid.wall_offset_right, int(grid.left),
+                          int(grid.right), float(grid.dx)),
+            StackScheme(float(num.limiter_theta), float(num.courant), int(self.stages),
+                        int(num.max_step_halvings)),
+            self.p,
+            StackGauges(g.idx, g.wgt, g.times, self.g_out, self.gs0, self.gs1))
 
     @property
     def gauge_next(self) -> int:
         return self.gauges.next
 
     def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
-        grid, num, w, gauges = self.grid, self.num, self.w, self.gauges
-        t, k, code, gauges.next = ms.advance_stack(
-            self.U, w["U1"], w["U2"], w["UL"], w["UR"], w["H"], w["R"], w["speed"], w["sc"],
-            w["kf"], w["e"], grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, self.geo,
-            grid.wall_offset_left, grid.wall_offset_right, grid.left, grid.right,
-            grid.dx, num.limiter_theta, num.courant, self.p, self.stages,
-            num.max_step_halvings, t, t_end, max_steps, gauges.idx, gauges.wgt, gauges.times,
-            gauges.next, self.g_out, self.gs0, self.gs1, self.bad)
+        gauges = self.gauges
+        t, k, code, gauges.next = ms.advance_stack(self.U, *self.records, t, t_end, max_steps,
+                                                   gauges.next)
         return t, k, code
 
     def state(self) -> np.ndarray:

@@ -49,31 +49,15 @@ def _demangle(name: str) -> str:
 
 
 def child(case: str, cells: int, seconds: float) -> None:
-    import numpy as np
-
     from benchmark_paths import scene_for
-    from graflow.grid import Grid1D
     from graflow.numerics import mixture_stepper as ms
-    from graflow.two_phase import initial_state, parameters
+    from graflow.two_phase import TwoPhaseStepper
 
     scene = scene_for(case, cells, 1e-3)
-    grid = Grid1D.from_scene(scene)
-    p, U = parameters(scene), initial_state(scene, grid)
-    w = ms.work_arrays(U.shape[1])
-    geo = np.zeros((4, U.shape[1] + 1))
-    geo[0], geo[1, :-1], geo[2, :-1], geo[3, :-1] = (grid.r_e, grid.inv_r_c, grid.hoop,
-                                                     grid.u_wall)
-    bad = np.zeros(3, dtype=np.int64)
-    no_idx, no_f = np.zeros(0, dtype=np.int64), np.zeros(0)
-    no_g, no_s = np.zeros((ms.ROWS, 0, 0)), np.zeros((ms.ROWS, 0))
+    path = TwoPhaseStepper(scene)
 
     def advance(steps):
-        return ms.advance_stack(
-            U, w["U1"], w["U2"], w["UL"], w["UR"], w["H"], w["R"], w["speed"], w["sc"],
-            w["kf"], w["e"], grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, geo,
-            grid.wall_offset_left, grid.wall_offset_right, grid.left, grid.right, grid.dx,
-            scene.numerics.limiter_theta, scene.numerics.courant, p, 2, 4, 0.0, 1e9, steps,
-            no_idx, no_f, no_f, 0, no_g, no_s, no_s, bad)
+        return ms.advance_stack(path.U, *path.records, 0.0, 1e9, steps, 0)
 
     advance(1)  # compile
     lib = ms.advance_stack.overloads[ms.advance_stack.signatures[0]].library

@@ -1,17 +1,31 @@
-"""Layout of the flat parameter vector of the two-phase kernels (built once by the solver
-from the validated scene; kernels index it with these constants)."""
+"""Layout of the flat parameter vector ``p`` of the two-phase kernels (built once by
+:func:`graflow.two_phase.parameters` from the validated scene; kernels index it with these
+constants, which numba folds).
+
+Each friction law's parameters have slots of their own, named as in the registry
+(graflow.physics.laws.FRICTION_LAWS[kind].parameters): a slot never changes meaning with the
+law, and the slots of a law not in use are 0. ``GRAIN_*``: the pure grains' basal friction
+and the friction between the grain layer and the mixture; ``MIX_*``: the mixture grains'
+basal friction. The law codes are stored as floats.
+"""
 
 G, H_MIN, PHI_G, RHO_S, RHO_F, ETA, DIAM, MANNING = 0, 1, 2, 3, 4, 5, 6, 7
-GRAIN_LAW, GRAIN_P0, GRAIN_P1, GRAIN_P2 = 8, 9, 10, 11  # pure-grain / interface friction
-MIX_LAW, MIX_P0, MIX_P1, MIX_P2 = 12, 13, 14, 15  # basal friction of the mixture grains
-PHI_C, K2, K3, K4, PHI_MAX, DILATANCY, PHI_SETTLE, SLIP_LIMIT = 16, 17, 18, 19, 20, 21, 22, 23
+GRAIN_LAW, GRAIN_TAN_DELTA, GRAIN_MU1, GRAIN_MU2, GRAIN_I0 = 8, 9, 10, 11, 12
+MIX_LAW, MIX_TAN_DELTA, MIX_MU1, MIX_MU2, MIX_I0 = 13, 14, 15, 16, 17
+PHI_C, K2, K3, K4, PHI_MAX, DILATANCY, PHI_SETTLE, SLIP_LIMIT = 18, 19, 20, 21, 22, 23, 24, 25
 # derived once from the above (so that kernels multiply instead of divide): 1/ρ^s*, γ = ρ^f*/ρ^s*,
 # and the drag prefactor 150 η/d² of C^d = 150 η (φ^s)²/(φ^f d²) (Eq. 7; the 150 is
 # physics.mixture.KOZENY_CARMAN)
-INV_RHO_S, GAMMA, DRAG_K = 24, 25, 26
+INV_RHO_S, GAMMA, DRAG_K = 26, 27, 28
 # floor φ_lo of the equilibrium packing φ^eq (graflow.physics.dilatancy)
-PHI_LO = 27
-N_PARAMS = 28
+PHI_LO = 29
+N_PARAMS = 30
+
+#: the slot of each registry parameter of the grain-bed/interface and mixture-bed laws
+#: (the grains' diameter and volume fraction of μ(I) are DIAM and PHI_G)
+GRAIN_SLOTS = {"tan_delta": GRAIN_TAN_DELTA, "mu1": GRAIN_MU1, "mu2": GRAIN_MU2,
+               "i0": GRAIN_I0}
+MIX_SLOTS = {"tan_delta": MIX_TAN_DELTA, "mu1": MIX_MU1, "mu2": MIX_MU2, "i0": MIX_I0}
 
 # friction-law codes: graflow.physics.laws (the registry)
 from graflow.physics.laws import MU_IV  # noqa: E402,F401

@@ -292,9 +292,9 @@ def _hyperbolic_slip(w, gc, rho_upper, rho_lower, h_total):
 @njit(cache=True, inline="always", error_model="numpy")
 def _grain_friction(law, u, h, dt, normal, p, gain):
     if law == COULOMB:
-        return coulomb_velocity(u, dt, normal * gain, p[P.GRAIN_P0])
+        return coulomb_velocity(u, dt, normal * gain, p[P.GRAIN_TAN_DELTA])
     if law == MU_I:
-        return mu_i_velocity(u, h, dt, normal, p[P.GRAIN_P0], p[P.GRAIN_P1], p[P.GRAIN_P2],
+        return mu_i_velocity(u, h, dt, normal, p[P.GRAIN_MU1], p[P.GRAIN_MU2], p[P.GRAIN_I0],
                              p[P.DIAM], p[P.PHI_G], p[P.H_MIN], gain)
     return math.nan  # not a registered code (graflow.physics.laws binds only those)
 
@@ -322,10 +322,10 @@ def coupled_friction_speed(e, u_rel, x0, a_dt, dt, p):
     Coulomb: μ = tanδ without rate terms; the relaxation over ``dt``)."""
     phi, e1, q, h_sh = feedback_coefficients(e[HG], e[HS], e[HW], p)
     coulomb = int(p[P.MIX_LAW]) == COULOMB
-    mu1 = p[P.MIX_P0]
+    mu1 = p[P.MIX_TAN_DELTA] if coulomb else p[P.MIX_MU1]
     return coupled_mu_iv_speed(abs(u_rel), a_dt, x0, e1, p[P.K3] * (phi - p[P.PHI_C]),
                                p[P.K3], p[P.K2] * q, q, phi, p[P.PHI_C], p[P.PHI_LO], mu1,
-                               mu1 if coulomb else p[P.MIX_P1], p[P.MIX_P2],
+                               mu1 if coulomb else p[P.MIX_MU2], p[P.MIX_I0],
                                0.0 if coulomb else 1.0, p[P.PHI_MAX], 3.0 / h_sh, dt)
 
 
@@ -471,7 +471,8 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
                     return (ug, uf, u_star, uw, share, locked, COUPLED, u_star - u_wall, 0.0,
                             0.0, x0, dt * p[P.INV_RHO_S] / m_tot)
             if int(p[P.MIX_LAW]) == COULOMB:
-                us = coulomb_velocity(u_star - u_wall, dt, load_m, p[P.MIX_P0]) + u_wall
+                us = (coulomb_velocity(u_star - u_wall, dt, load_m, p[P.MIX_TAN_DELTA])
+                      + u_wall)
             else:
                 # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h_γ (Eq. 85 on the shear thickness, as
                 # the dilatancy) and p the whole normal stress the grain contacts carry
@@ -525,7 +526,7 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt = (
         friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p))
     if mode == FIXED_LOAD:
-        us = mu_iv_velocity(u_rel, dt, load_m, c_v, p[P.MIX_P0], p[P.MIX_P1], p[P.MIX_P2],
+        us = mu_iv_velocity(u_rel, dt, load_m, c_v, p[P.MIX_MU1], p[P.MIX_MU2], p[P.MIX_I0],
                             p[P.PHI_C]) + u_wall
     elif mode == COUPLED:
         us = math.copysign(coupled_friction_speed(e, u_rel, x0, a_dt, dt, p), u_rel) + u_wall

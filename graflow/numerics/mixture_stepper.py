@@ -131,10 +131,11 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
         kf[C_PHI, k] = phi
         kf[C_SHEAR, k] = 3.0 / h_sh
     coulomb = int(p[P.MIX_LAW]) == COULOMB
-    mu1 = p[P.MIX_P0]
+    # Coulomb: μ = tanδ without rate terms (μ1 = μ2 = tanδ, no I0)
+    mu1 = p[P.MIX_TAN_DELTA] if coulomb else p[P.MIX_MU1]
     coupled_mu_iv_speeds(kf[C_W], kf[C_ADT], kf[C_X0], kf[C_E1], kf[C_K2Q], kf[C_Q],
                          kf[C_PHI], kf[C_SHEAR], p[P.K3], p[P.PHI_C], p[P.PHI_LO], mu1,
-                         mu1 if coulomb else p[P.MIX_P1], p[P.MIX_P2],
+                         mu1 if coulomb else p[P.MIX_MU2], p[P.MIX_I0],
                          0.0 if coulomb else 1.0, p[P.PHI_MAX], dt, kf[C_S], kf[C_LO],
                          kf[C_HI], kf[C_STATE], kf[C_OUT], kf[C_PHI1], count)
     for k in range(count):
@@ -155,156 +156,156 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
 
 
 @njit(cache=True, error_model="numpy")
-def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta, p,
-                 Uout, kf, e, bad):
-    """One stage U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells (L: fluxes,
-    gravity, non-conservative products, mass transfer; F: settling, pore filling, friction
-    with the drag solved jointly with the mixture's basal friction, backward Euler);
-    returns a failure code (first offending cell and row in ``bad``)."""
-    ng = NG
-    n = U.shape[1] - 2 * ng
-    lam = dt / dx
-    inv_dx = 1.0 / dx
-    dt_f = a1 * dt
-    h_min = p[P.H_MIN]
-    phi_g = p[P.PHI_G]
-    gamma = p[P.GAMMA]
-    neg_tol = -1e-9 * h_min
-    manning = p[P.MANNING] > 0.0
-    batch = 0  # cells whose μ(Iv) basal friction is solved together (rows B_* of kf)
-    coupled = 0  # cells whose friction takes the pressure at the new speed (rows C_*)
-    code = OK
-    neg_value = 0.0
-    # cells farther than one cell from any layer of U or U0 (ghosts included) get no flux and
-    # no source: their result is zero, exactly what the loop below would give them
-    j0, j1 = _occupied_range(U, U0, ng, n)
-    for r in range(ROWS):
-        Uout[r, ng:j0] = 0.0
-        Uout[r, j1:ng + n] = 0.0
-    kf[KF_FLUID, ng:j0] = 0.0
-    kf[KF_FLUID, j1:ng + n] = 0.0
-    kf[KF_MIX, ng:j0] = 0.0
-    kf[KF_MIX, j1:ng + n] = 0.0
-    # φ^s of the cells j − 1, j (rolled along the loop: one division per cell)
-    phi_next = _phi_s(U, j0 - 1)
-    phi_here = _phi_s(U, j0)
-    for j in range(j0, j1):
-        phi_left, phi = phi_next, phi_here
-        phi_right = _phi_s(U, j + 1)
-        phi_next, phi_here = phi, phi_right
-        w_out, w_in, inv_r = geo[GEO_R_FACE, j + 1], geo[GEO_R_FACE, j], geo[GEO_INV_R, j]
+def _fixed_load_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
+    """The μ(Iv) basal friction at the fixed load (Eq. 86) of the ``count`` cells stored in
+    the rows B_* of ``kf`` (their state before it in ``Uout``), solved together
+    (physics.mixture.mu_iv_velocities), then the rest of their friction and their dilatancy
+    relaxation on the new velocity (a dilating cell whose pore-pressure feedback is
+    negligible is in this batch too)."""
+    mu_iv_velocities(kf[B_U], dt, kf[B_LOAD], kf[B_CV], p[P.MIX_MU1], p[P.MIX_MU2],
+                     p[P.MIX_I0], p[P.PHI_C], kf[B_OUT], count)
+    for k in range(count):
+        j = int(kf[B_CELL, k])
         for r in range(ROWS):
-            e[r] = U[r, j] - lam * (w_out * H[r, j] - w_in * H[r, j - 1]) * inv_r
-        hg, hf, hs, hw = U[HG, j], U[HF, j], U[HS, j], U[HW, j]
-        hm = hs + hw
-        gc = gc_c[j]
-        hoop = dt * geo[GEO_HOOP, j] * 0.5 * gc  # axisymmetric pressure source (graflow.grid)
-        e[QG] += hoop * hg * hg
-        e[QF] += hoop * hf * hf
-        e[QS] += hoop * hm * hs
-        e[QW] += hoop * hm * hw
-        e[QG] += dt * gs_c[j] * hg
-        e[QF] += dt * gs_c[j] * hf
-        e[QS] += dt * gs_c[j] * hs
-        e[QW] += dt * gs_c[j] * hw
-        s_rate = 0.0
-        if hm > h_min:
-            # an empty neighbour counts as this cell's φ^s
-            dphi = limited_difference(phi_left if phi_left >= 0.0 else phi, phi,
-                                      phi_right if phi_right >= 0.0 else phi, theta) * inv_dx
-            e[QS] += dt * 0.5 * gamma * hm * hm * gc * dphi
-            e[QW] -= dt * 0.5 * hm * hm * gc * dphi
-            if hg > h_min or hf > h_min:
-                dhm = (UR[HS, j] + UR[HW, j] - UL[HS, j] - UL[HW, j]) * inv_dx
-            if hg > h_min:
-                e[QG] -= dt * hg * gc * dhm
-                dload = limited_difference(U[HG, j - 1] * gc_c[j - 1], hg * gc,
-                                           U[HG, j + 1] * gc_c[j + 1], theta) * inv_dx
-                e[QS] -= dt * hm * phi_g * dload
-            if hf > h_min:
-                e[QF] -= dt * hf * gc * dhm
-                dload = limited_difference(U[HF, j - 1] * gc_c[j - 1], hf * gc,
-                                           U[HF, j + 1] * gc_c[j + 1], theta) * inv_dx
-                e[QW] -= dt * hw * dload
-                e[QS] -= dt * gamma * hs * dload
-        # the dilatancy part h^m γ̇ tanψ of S is stiff: it is integrated with the other stiff
-        # sources below (mixture_sources.dilatancy_relaxation); the divergence part stays here
-        if hw > 0.0:
-            s_rate -= (R[j] - R[j - 1]) * inv_dx  # − ∂x(h^m φ^f (ū^s − ū^f))
-        for r in range(0, ROWS, 2):
-            if e[r] < 0.0:
-                if e[r] > neg_tol:
-                    e[r] = 0.0
-                elif code == OK:
-                    code = NEGATIVE_THICKNESS
-                    bad[BAD_CELL] = j - ng
-                    bad[BAD_ROW] = r
-                    neg_value = e[r]  # reported in Uout (the diagnostic), not the later value
-        mass_transfer(e, s_rate, dt, phi_g, p[P.PHI_MAX])
-        # Heun combination, then the stiff steps over a1 dt on the combined value (L-stable,
-        # see graflow.numerics.stepper.update)
-        for r in range(ROWS):
-            e[r] = a0 * U0[r, j] + a1 * e[r]
-        if e[HG] == 0.0 and e[HF] == 0.0 and e[HS] == 0.0 and e[HW] == 0.0:  # a dry cell
-            for r in range(ROWS):
-                Uout[r, j] = 0.0
-            kf[KF_FLUID, j] = 0.0
-            kf[KF_MIX, j] = 0.0
-            continue
-        settle_dilute_mixture(e, p[P.PHI_SETTLE], phi_g)
-        mix_pure_layers(e, phi_g)
-        cap_packing(e, p)
+            e[r] = Uout[r, j]
         u_wall = geo[GEO_U_WALL, j]
-        p_b = buoyant_weight(e, gc, p)
-        if a0 == 0.0 and manning:  # Manning's k from the first stage, kept
-            kf[KF_FLUID, j] = manning_coefficient(e[HF], p[P.G], p[P.MANNING], h_min) if e[HF] > 0.0 else 0.0
-            hm_e = e[HS] + e[HW]
-            kf[KF_MIX, j] = manning_coefficient(hm_e, p[P.G], p[P.MANNING], h_min) if hm_e > 0.0 else 0.0
-        k_fluid = kf[KF_FLUID, j] if manning else 0.0
-        k_mix = kf[KF_MIX, j] if manning else 0.0
-        ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt = (
-            friction_before_basal(e, dt_f, gc, kappa_c[j], p_b, k_fluid, k_mix, u_wall, p))
-        if mode == FIXED_LOAD:  # the μ(Iv) basal friction: solved for all such cells at once
-            kf[B_CELL, batch] = j
-            kf[B_U, batch] = u_rel
-            kf[B_LOAD, batch] = load_m
-            kf[B_CV, batch] = c_v
-            _keep_for_after_basal(kf, B_UG, batch, ug, uf, uw, share, locked)
-            batch += 1
-        elif mode == COUPLED:  # the friction at the new speed: also solved at once, below
-            kf[C_CELL, coupled] = j
-            kf[C_U, coupled] = u_rel
-            kf[C_X0, coupled] = x0
-            kf[C_ADT, coupled] = a_dt
-            _keep_for_after_basal(kf, C_UG, coupled, ug, uf, uw, share, locked)
-            coupled += 1
-        else:
-            friction_after_basal(e, dt_f, gc, kappa_c[j], ug, uf, us, uw, share, locked,
-                                 k_fluid, u_wall, p)
-            # dilatancy on the new velocity (the cells of the batches: below)
-            dilatancy_relaxation(e, dt_f, gc, kappa_c[j], u_wall, p)
+        friction_after_basal(e, dt, gc_c[j], kappa_c[j], kf[B_UG, k], kf[B_UF, k],
+                             kf[B_OUT, k] + u_wall, kf[B_UW, k], kf[B_SHARE, k],
+                             kf[B_LOCKED, k] > 0.5,
+                             kf[KF_FLUID, j] if manning else 0.0, u_wall, p)
+        dilatancy_relaxation(e, dt, gc_c[j], kappa_c[j], u_wall, p)
         for r in range(ROWS):
             Uout[r, j] = e[r]
-    if batch > 0:
-        mu_iv_velocities(kf[B_U], dt_f, kf[B_LOAD], kf[B_CV], p[P.MIX_P0], p[P.MIX_P1],
-                         p[P.MIX_P2], p[P.PHI_C], kf[B_OUT], batch)
-        for k in range(batch):
-            j = int(kf[B_CELL, k])
-            for r in range(ROWS):
-                e[r] = Uout[r, j]
-            u_wall = geo[GEO_U_WALL, j]
-            friction_after_basal(e, dt_f, gc_c[j], kappa_c[j], kf[B_UG, k], kf[B_UF, k],
-                                 kf[B_OUT, k] + u_wall, kf[B_UW, k], kf[B_SHARE, k],
-                                 kf[B_LOCKED, k] > 0.5,
-                                 kf[KF_FLUID, j] if manning else 0.0, u_wall, p)
-            # a dilating cell whose pore-pressure feedback is negligible is in the batch too
-            dilatancy_relaxation(e, dt_f, gc_c[j], kappa_c[j], u_wall, p)
-            for r in range(ROWS):
-                Uout[r, j] = e[r]
-    if coupled > 0:
-        _coupled_batch(Uout, kf, coupled, dt_f, gc_c, kappa_c, geo, manning, p, e)
-    # the checks, cell by cell in order: the first failure counts (a negative Euler-stage
-    # thickness found above, or a non-finite or negative result before it)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _flux_difference(U, H, j, lam, geo, e):
+    """e = U_j − Δt/Δx (r_{j+½} H_{j+½} − r_{j−½} H_{j−½}) / r_j on all 8 rows: the
+    conservative part of the forward-Euler stage (Eqs. 66–78; r = 1 on a plane)."""
+    w_out, w_in, inv_r = geo[GEO_R_FACE, j + 1], geo[GEO_R_FACE, j], geo[GEO_INV_R, j]
+    for r in range(ROWS):
+        e[r] = U[r, j] - lam * (w_out * H[r, j] - w_in * H[r, j - 1]) * inv_r
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _gravity(e, hg, hf, hs, hw, gs, gc, hoop_weight, dt):
+    """The axisymmetric hoop pressure source ½ g cosζ h (layer total) h / r (graflow.grid)
+    and gravity along the bed g sinζ h of every layer and phase (Eqs. 48–49, 57–59, 66–71),
+    over dt."""
+    hm = hs + hw
+    hoop = dt * hoop_weight * 0.5 * gc
+    e[QG] += hoop * hg * hg
+    e[QF] += hoop * hf * hf
+    e[QS] += hoop * hm * hs
+    e[QW] += hoop * hm * hw
+    e[QG] += dt * gs * hg
+    e[QF] += dt * gs * hf
+    e[QS] += dt * gs * hs
+    e[QW] += dt * gs * hw
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _phased_interplay(e, hm, gc, dphi, gamma, dt):
+    """The phased interplay of the mixture over dt: ½ γ (h^m)² g cosζ ∂x φ^s on the grains
+    and −½ (h^m)² g cosζ ∂x φ^s = ½ (h^m)² g cosζ ∂x φ^f on the fluid (Eqs. 48–49)."""
+    e[QS] += dt * 0.5 * gamma * hm * hm * gc * dphi
+    e[QW] -= dt * 0.5 * hm * hm * gc * dphi
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _layered_interplay(U, UL, UR, j, e, gc_c, theta, inv_dx, dt, h_min, phi_g, gamma):
+    """The layered interplay over dt where an upper layer is thicker than h_min (Eqs. 48–49,
+    57–59): the grain layer −h^g g cosζ ∂x h^m and, on the mixture grains,
+    −h^m φ^g ∂x(h^g g cosζ); the fluid layer −h^pf g cosζ ∂x h^m and, on the mixture,
+    −h^m φ^f ∂x(h^pf g cosζ) and −γ h^m φ^s ∂x(h^pf g cosζ). ∂x h^m from the cell's edge
+    values, the loads' gradients by the generalised minmod limiter."""
+    hg, hf, hs, hw = U[HG, j], U[HF, j], U[HS, j], U[HW, j]
+    hm = hs + hw
+    gc = gc_c[j]
+    if hg > h_min or hf > h_min:
+        dhm = (UR[HS, j] + UR[HW, j] - UL[HS, j] - UL[HW, j]) * inv_dx
+    if hg > h_min:
+        e[QG] -= dt * hg * gc * dhm
+        dload = limited_difference(U[HG, j - 1] * gc_c[j - 1], hg * gc,
+                                   U[HG, j + 1] * gc_c[j + 1], theta) * inv_dx
+        e[QS] -= dt * hm * phi_g * dload
+    if hf > h_min:
+        e[QF] -= dt * hf * gc * dhm
+        dload = limited_difference(U[HF, j - 1] * gc_c[j - 1], hf * gc,
+                                   U[HF, j + 1] * gc_c[j + 1], theta) * inv_dx
+        e[QW] -= dt * hw * dload
+        e[QS] -= dt * gamma * hs * dload
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _screen_euler_stage(e, j, code, neg_tol, bad, neg_value):
+    """Thicknesses of the forward-Euler value within round-off below 0 become 0; the first
+    one below that (in the first failing cell) sets NEGATIVE_THICKNESS, its cell and row in
+    ``bad`` and its value (reported in Uout, the diagnostic); returns ``(code, neg_value)``."""
+    for r in range(0, ROWS, 2):
+        if e[r] < 0.0:
+            if e[r] > neg_tol:
+                e[r] = 0.0
+            elif code == OK:
+                code = NEGATIVE_THICKNESS
+                bad[BAD_CELL] = j - NG
+                bad[BAD_ROW] = r
+                neg_value = e[r]
+    return code, neg_value
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, coupled):
+    """The stiff source sequence over a1 Δt on the combined stage value e of cell j:
+    settling of a grain-free mixture, pore filling, φ^s ≤ φ_max, then the friction and drag
+    (inter-layer Eqs. 48–49, 57–59; basal Eqs. 49/64, 86, 87; drag Eqs. 6–7) and the
+    dilatancy relaxation (Eqs. 72–80). Manning's k is taken in the first stage and kept.
+    A cell whose μ(Iv) basal friction is left to a batch solve is stored in the rows B_*
+    (fixed load) or C_* (contact pressure at the new speed) of kf; returns the batch sizes
+    ``(batch, coupled)``."""
+    h_min = p[P.H_MIN]
+    settle_dilute_mixture(e, p[P.PHI_SETTLE], p[P.PHI_G])
+    mix_pure_layers(e, p[P.PHI_G])
+    cap_packing(e, p)
+    p_b = buoyant_weight(e, gc, p)
+    if a0 == 0.0 and manning:  # Manning's k from the first stage, kept
+        kf[KF_FLUID, j] = (manning_coefficient(e[HF], p[P.G], p[P.MANNING], h_min)
+                           if e[HF] > 0.0 else 0.0)
+        hm_e = e[HS] + e[HW]
+        kf[KF_MIX, j] = (manning_coefficient(hm_e, p[P.G], p[P.MANNING], h_min)
+                         if hm_e > 0.0 else 0.0)
+    k_fluid = kf[KF_FLUID, j] if manning else 0.0
+    k_mix = kf[KF_MIX, j] if manning else 0.0
+    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt = (
+        friction_before_basal(e, dt_f, gc, kappa, p_b, k_fluid, k_mix, u_wall, p))
+    if mode == FIXED_LOAD:  # the μ(Iv) basal friction: solved for all such cells at once
+        kf[B_CELL, batch] = j
+        kf[B_U, batch] = u_rel
+        kf[B_LOAD, batch] = load_m
+        kf[B_CV, batch] = c_v
+        _keep_for_after_basal(kf, B_UG, batch, ug, uf, uw, share, locked)
+        batch += 1
+    elif mode == COUPLED:  # the friction at the new speed: also solved at once
+        kf[C_CELL, coupled] = j
+        kf[C_U, coupled] = u_rel
+        kf[C_X0, coupled] = x0
+        kf[C_ADT, coupled] = a_dt
+        _keep_for_after_basal(kf, C_UG, coupled, ug, uf, uw, share, locked)
+        coupled += 1
+    else:
+        friction_after_basal(e, dt_f, gc, kappa, ug, uf, us, uw, share, locked, k_fluid,
+                             u_wall, p)
+        # dilatancy on the new velocity (the cells of the batches: after their solve)
+        dilatancy_relaxation(e, dt_f, gc, kappa, u_wall, p)
+    return batch, coupled
+
+
+@njit(cache=True, error_model="numpy")
+def _check_results(Uout, j0, j1, code, neg_value, neg_tol, bad):
+    """The checks, cell by cell in order: the first failure counts (a negative Euler-stage
+    thickness found by the cell loop, or a non-finite or negative result before it; a
+    negative thickness within round-off empties its layer); returns the failure code."""
+    ng = NG
     for j in range(j0, j1):
         if code != OK and bad[BAD_CELL] == j - ng:
             if code == NEGATIVE_THICKNESS:
@@ -332,6 +333,93 @@ def update_stack(U, U0, a0, a1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, 
     return code
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _zero_outside(Uout, kf, j0, j1):
+    """The interior cells outside [j0, j1) (farther than one cell from any layer of U or U0,
+    ghosts included) get no flux and no source: their result is zero, exactly what the cell
+    loop would give them."""
+    ng = NG
+    n = Uout.shape[1] - 2 * ng
+    for r in range(ROWS):
+        Uout[r, ng:j0] = 0.0
+        Uout[r, j1:ng + n] = 0.0
+    kf[KF_FLUID, ng:j0] = 0.0
+    kf[KF_FLUID, j1:ng + n] = 0.0
+    kf[KF_MIX, ng:j0] = 0.0
+    kf[KF_MIX, j1:ng + n] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def update_stack(U, U0, a0, a1, dt, Uout, w, bed, sch, p):
+    """One stage U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells, with the
+    fluxes in ``w.H``, ``w.R`` and the edges in ``w.UL``, ``w.UR`` (L: flux difference,
+    gravity, the phased and layered non-conservative products, mass transfer; F: settling,
+    pore filling, friction with the drag solved jointly with the mixture's basal friction,
+    backward Euler, dilatancy relaxation); returns a failure code (first offending cell and
+    row in ``w.bad``)."""
+    ng = NG
+    n = U.shape[1] - 2 * ng
+    lam = dt / bed.dx
+    inv_dx = 1.0 / bed.dx
+    dt_f = a1 * dt
+    h_min, phi_g, gamma, theta = p[P.H_MIN], p[P.PHI_G], p[P.GAMMA], sch.limiter_theta
+    neg_tol = -1e-9 * h_min
+    manning = p[P.MANNING] > 0.0
+    H, R, kf, e, bad, geo = w.H, w.R, w.kf, w.e, w.bad, bed.geo
+    gs_c, gc_c, kappa_c = bed.gs_c, bed.gc_c, bed.kappa_c
+    batch = 0  # cells whose μ(Iv) basal friction is solved together (rows B_* of kf)
+    coupled = 0  # cells whose friction takes the pressure at the new speed (rows C_*)
+    code = OK
+    neg_value = 0.0
+    j0, j1 = _occupied_range(U, U0, ng, n)
+    _zero_outside(Uout, kf, j0, j1)
+    # φ^s of the cells j − 1, j (rolled along the loop: one division per cell)
+    phi_next = _phi_s(U, j0 - 1)
+    phi_here = _phi_s(U, j0)
+    for j in range(j0, j1):
+        phi_left, phi = phi_next, phi_here
+        phi_right = _phi_s(U, j + 1)
+        phi_next, phi_here = phi, phi_right
+        _flux_difference(U, H, j, lam, geo, e)
+        hg, hf, hs, hw = U[HG, j], U[HF, j], U[HS, j], U[HW, j]
+        hm = hs + hw
+        gc = gc_c[j]
+        _gravity(e, hg, hf, hs, hw, gs_c[j], gc, geo[GEO_HOOP, j], dt)
+        if hm > h_min:
+            # an empty neighbour counts as this cell's φ^s
+            dphi = limited_difference(phi_left if phi_left >= 0.0 else phi, phi,
+                                      phi_right if phi_right >= 0.0 else phi, theta) * inv_dx
+            _phased_interplay(e, hm, gc, dphi, gamma, dt)
+            _layered_interplay(U, w.UL, w.UR, j, e, gc_c, theta, inv_dx, dt, h_min, phi_g,
+                               gamma)
+        # the dilatancy part h^m γ̇ tanψ of S is stiff: it is integrated with the other stiff
+        # sources (mixture_sources.dilatancy_relaxation); the divergence part stays here
+        s_rate = 0.0
+        if hw > 0.0:
+            s_rate -= (R[j] - R[j - 1]) * inv_dx  # − ∂x(h^m φ^f (ū^s − ū^f))
+        code, neg_value = _screen_euler_stage(e, j, code, neg_tol, bad, neg_value)
+        mass_transfer(e, s_rate, dt, phi_g, p[P.PHI_MAX])
+        # Heun combination, then the stiff steps over a1 dt on the combined value (L-stable,
+        # see graflow.numerics.stepper.update)
+        for r in range(ROWS):
+            e[r] = a0 * U0[r, j] + a1 * e[r]
+        if e[HG] == 0.0 and e[HF] == 0.0 and e[HS] == 0.0 and e[HW] == 0.0:  # a dry cell
+            for r in range(ROWS):
+                Uout[r, j] = 0.0
+            kf[KF_FLUID, j] = 0.0
+            kf[KF_MIX, j] = 0.0
+            continue
+        batch, coupled = _stiff_sources(e, j, a0, dt_f, gc, kappa_c[j], geo[GEO_U_WALL, j], p,
+                                        kf, manning, batch, coupled)
+        for r in range(ROWS):
+            Uout[r, j] = e[r]
+    if batch > 0:
+        _fixed_load_batch(Uout, kf, batch, dt_f, gc_c, kappa_c, geo, manning, p, e)
+    if coupled > 0:
+        _coupled_batch(Uout, kf, coupled, dt_f, gc_c, kappa_c, geo, manning, p, e)
+    return _check_results(Uout, j0, j1, code, neg_value, neg_tol, bad)
+
+
 @njit(cache=True, error_model="numpy")
 def _sample(U, idx, wgt, out):
     for s in range(idx.shape[0]):
@@ -342,23 +430,23 @@ def _sample(U, idx, wgt, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb, var_idx,
-           n_var, gs_c, dx):
-    """Ghosts, reconstruction, fluxes and the face values R of h^m φ^f (ū^s − ū^f) for the
-    state U; returns the largest face speed."""
-    fill_ghosts_stack(U, left, right, off_l, off_r)
+def _stage(U, w, bed, sch, p, wb, var_idx, n_var):
+    """Ghosts, reconstruction, fluxes and the face values R of h^m φ^f (ū^s − ū^f) (into
+    ``w``) for the state U; returns the largest face speed."""
+    fill_ghosts_stack(U, bed.left, bed.right, bed.wall_offset_left, bed.wall_offset_right)
     ng = NG
     n = U.shape[1] - 2 * ng
     n_tot = U.shape[1]
+    sc, speed = w.sc, w.speed
     # the cells (ghosts included) from the first to the last that hold a thickness: only
     # their edges and the faces next to them can be other than zero
     first, last = _held_span_stack(U)
     zeroed = int(sc[ZEROED, 0])  # pairs whose edge, flux and velocity rows are all zero
-    present = reconstruct_stack(U, theta, UL, UR, speed, zeroed, max(first - 1, 1),
-                                min(last + 2, n_tot - 1), wb, var_idx, n_var, gs_c, gc_e,
-                                dx)  # speed: scratch
-    fluxes_stack(UL, UR, gc_e, p[P.H_MIN], left, right, H, R, speed, present, sc, zeroed,
-                 max(first - 1, ng - 1), min(last + 1, ng + n))
+    present = reconstruct_stack(U, sch.limiter_theta, w.UL, w.UR, speed, zeroed,
+                                max(first - 1, 1), min(last + 2, n_tot - 1), wb, var_idx,
+                                n_var, bed.gs_c, bed.gc_e, bed.dx)  # speed: scratch
+    fluxes_stack(w.UL, w.UR, bed.gc_e, p[P.H_MIN], bed.left, bed.right, w.H, w.R, speed,
+                 present, sc, zeroed, max(first - 1, ng - 1), min(last + 1, ng + n))
     sc[ZEROED, 0] = (~present) & ((1 << NPAIR) - 1)  # absent now: their rows are zero
     a = 0.0
     for f in range(ng - 1, ng + n):
@@ -367,25 +455,30 @@ def _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r
 
 
 @njit(cache=True, error_model="numpy")
-def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c, geo, off_l,
-            off_r, left, right, dx, theta, courant, p, t, t_end, stages, max_halvings, a,
-            dt, bad, wb, var_idx, n_var):
-    """The Runge–Kutta stages of one step from U, whose fluxes are in H, R (as
-    :func:`graflow.numerics.stepper._stages`); returns ``(code, dt, out)``, the result in U1
-    when ``out`` is 1, in U2 when it is 2."""
-    code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
-                        theta, p, U1, kf, e, bad)
+def _first_stage(U, w, bed, sch, p, dt):
+    """The first forward-Euler stage into U1, redone with the same fluxes over Δt/2, at most
+    max_step_halvings times, while it goes negative (as graflow.numerics.stepper); returns
+    ``(code, dt)``."""
+    code = update_stack(U, U, 0.0, 1.0, dt, w.U1, w, bed, sch, p)
     halvings = 0
-    while code == NEGATIVE_THICKNESS and halvings < max_halvings:
-        halvings += 1  # as graflow.numerics.stepper: the same fluxes over Δt/2
+    while code == NEGATIVE_THICKNESS and halvings < sch.max_step_halvings:
+        halvings += 1
         dt *= 0.5
-        code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
-                            theta, p, U1, kf, e, bad)
+        code = update_stack(U, U, 0.0, 1.0, dt, w.U1, w, bed, sch, p)
+    return code, dt
+
+
+@njit(cache=True, error_model="numpy")
+def _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var):
+    """The Runge–Kutta stages of one step from U, whose fluxes are in w.H, w.R (as
+    :func:`graflow.numerics.stepper._stages`, Eq. 105); returns ``(code, dt, out)``, the
+    result in U1 when ``out`` is 1, in U2 when it is 2."""
+    stages, bad, dx = sch.stages, w.bad, bed.dx
+    code, dt = _first_stage(U, w, bed, sch, p, dt)
     if code != OK or stages == 1:
         bad[BAD_BUFFER] = 1
         return code, dt, 1
-    a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb,
-                var_idx, n_var, gs_c, dx)
+    a2 = _stage(w.U1, w, bed, sch, p, wb, var_idx, n_var)
     retries = 0
     while (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
            and retries < 8):
@@ -393,92 +486,78 @@ def _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c
         # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
         # per Euler stage) would be lost; redo the step with the second stage's speed
         a = a2
-        dt = min(t_end - t, min(courant, POSITIVITY_CFL) * dx / a2)
-        _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb,
-               var_idx, n_var, gs_c, dx)
-        code = update_stack(U, U, 0.0, 1.0, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo,
-                            theta, p, U1, kf, e, bad)
+        dt = min(t_end - t, min(sch.courant, POSITIVITY_CFL) * dx / a2)
+        _stage(U, w, bed, sch, p, wb, var_idx, n_var)
+        code = update_stack(U, U, 0.0, 1.0, dt, w.U1, w, bed, sch, p)
         if code != OK:
             bad[BAD_BUFFER] = 1
             return code, dt, 1
-        a2 = _stage(U1, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l,
-                    off_r, wb, var_idx, n_var, gs_c, dx)
+        a2 = _stage(w.U1, w, bed, sch, p, wb, var_idx, n_var)
     b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
-    code = update_stack(U1, U, b0, b1, dt, dx, H, UL, UR, R, gs_c, gc_c, kappa_c, geo, theta,
-                        p, U2, kf, e, bad)
+    code = update_stack(w.U1, U, b0, b1, dt, w.U2, w, bed, sch, p)
     if code != OK or stages == 2:
         bad[BAD_BUFFER] = 2
         return code, dt, 2
-    _stage(U2, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r, wb,
-           var_idx, n_var, gs_c, dx)
-    code = update_stack(U2, U, 1.0 / 3.0, 2.0 / 3.0, dt, dx, H, UL, UR, R, gs_c, gc_c,
-                        kappa_c, geo, theta, p, U1, kf, e, bad)
+    _stage(w.U2, w, bed, sch, p, wb, var_idx, n_var)
+    code = update_stack(w.U2, U, 1.0 / 3.0, 2.0 / 3.0, dt, w.U1, w, bed, sch, p)
     bad[BAD_BUFFER] = 1
     return code, dt, 1
 
 
 @njit(cache=True, error_model="numpy")
-def advance_stack(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e, kappa_c,
-                  geo, off_l, off_r, left, right, dx, theta, courant, p, stages,
-                  max_halvings, t, t_end, max_steps, g_idx, g_wgt, g_times, g_next, g_out, gs0,
-                  gs1, bad):
+def advance_stack(U, w, bed, sch, p, gauges, t, t_end, max_steps, g_next):
     """Advance the stacked state U in place from t towards t_end by at most max_steps steps
-    of the ``stages``-stage SSP Runge–Kutta method (as
-    :func:`graflow.numerics.stepper.advance`, whole-step halving included); gauges sample
-    the 8 rows."""
+    of the ``sch.stages``-stage SSP Runge–Kutta method (as
+    :func:`graflow.numerics.stepper.advance`, whole-step halving included), with the work
+    arrays ``w``, the bed ``bed``, the scheme ``sch``, the parameter vector ``p`` and the
+    gauge buffers ``gauges`` (:mod:`graflow.numerics.records`); gauges sample the 8 rows."""
     ng = NG
     n = U.shape[1] - 2 * ng
     steps = 0
     code = OK
-    n_g = g_times.shape[0]
+    n_g = gauges.times.shape[0]
+    left, right, off_l, off_r = (bed.left, bed.right, bed.wall_offset_left,
+                                 bed.wall_offset_right)
     # the bed's rest-profile coefficients (graflow.numerics.well_balance): the fluid layer
     # is reconstructed with them where ζ varies, so that a lake at rest stays at rest
     wb = np.empty((N_WB, U.shape[1]))
     var_idx = np.empty(U.shape[1], dtype=np.int64)
-    n_var, _ = bed_coefficients(gs_c, gc_e, dx, False, wb, var_idx)
+    n_var, _ = bed_coefficients(bed.gs_c, bed.gc_e, bed.dx, False, wb, var_idx)
     if n_g > 0:
         fill_ghosts_stack(U, left, right, off_l, off_r)
-        _sample(U, g_idx, g_wgt, gs0)
-        while g_next < n_g and g_times[g_next] <= t:
-            g_out[:, :, g_next] = gs0
+        _sample(U, gauges.idx, gauges.wgt, gauges.s0)
+        while g_next < n_g and gauges.times[g_next] <= t:
+            gauges.out[:, :, g_next] = gauges.s0
             g_next += 1
     while t < t_end and steps < max_steps:
-        a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l, off_r,
-                   wb, var_idx, n_var, gs_c, dx)
+        a = _stage(U, w, bed, sch, p, wb, var_idx, n_var)
         dt = t_end - t
         if a > 0.0:
-            dt = min(dt, courant * dx / a)
+            dt = min(dt, sch.courant * bed.dx / a)
             if t + dt > t_end - 1e-12 * dt:
                 dt = t_end - t
-        code, dt, out = _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c, gc_e,
-                                kappa_c, geo, off_l, off_r, left, right, dx, theta,
-                                courant, p, t, t_end, stages, max_halvings, a, dt,
-                                bad, wb, var_idx, n_var)
+        code, dt, out = _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var)
         halvings = 0
-        while code == NEGATIVE_THICKNESS and halvings < max_halvings:
+        while code == NEGATIVE_THICKNESS and halvings < sch.max_step_halvings:
             halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
-            a = _stage(U, UL, UR, H, R, speed, sc, gc_e, theta, p, left, right, off_l,
-                       off_r, wb, var_idx, n_var, gs_c, dx)
-            code, dt, out = _stages(U, U1, U2, UL, UR, H, R, speed, sc, kf, e, gs_c, gc_c,
-                                    gc_e, kappa_c, geo, off_l, off_r, left, right, dx,
-                                    theta, courant, p, t, t_end, stages, max_halvings, a, dt,
-                                    bad, wb, var_idx, n_var)
+            a = _stage(U, w, bed, sch, p, wb, var_idx, n_var)
+            code, dt, out = _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var)
         if code != OK:
             break
-        src = U1 if out == 1 else U2
+        src = w.U1 if out == 1 else w.U2
         for r in range(ROWS):  # row by row: contiguous copies
             U[r, ng:ng + n] = src[r, ng:ng + n]
         t_new = t + dt if dt < t_end - t else t_end
         steps += 1
         if n_g > 0 and g_next < n_g:
             fill_ghosts_stack(U, left, right, off_l, off_r)
-            _sample(U, g_idx, g_wgt, gs1)
-            while g_next < n_g and g_times[g_next] <= t_new:
-                s_w = (g_times[g_next] - t) / (t_new - t)
-                g_out[:, :, g_next] = (1.0 - s_w) * gs0 + s_w * gs1
+            _sample(U, gauges.idx, gauges.wgt, gauges.s1)
+            while g_next < n_g and gauges.times[g_next] <= t_new:
+                s_w = (gauges.times[g_next] - t) / (t_new - t)
+                gauges.out[:, :, g_next] = (1.0 - s_w) * gauges.s0 + s_w * gauges.s1
                 g_next += 1
-            gs0[:, :] = gs1
+            gauges.s0[:, :] = gauges.s1
         t = t_new
     fill_ghosts_stack(U, left, right, off_l, off_r)
     return t, steps, code, g_next

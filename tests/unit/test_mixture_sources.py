@@ -52,7 +52,7 @@ def test_sliding_grains_solve_the_implicit_drag_and_friction_equations(dt, u_wal
     us0, uw0 = 4.0, 6.0
     us, uw = _step(p, us0, uw0, dt, p_b, u_wall)
     assert us > u_wall  # still sliding: the Coulomb force is μ p_b, against ū^s' − u_wall
-    friction = dt * p[P.MIX_P0] * p_b
+    friction = dt * p[P.MIX_TAN_DELTA] * p_b
     scale = (ms + mf + cdt) * 10.0  # momentum scale of the equations (velocities ≲ 10 m/s)
     # m^s (ū^s' − ū^s) = −Δt μ p_b + Δt C h (ū^f' − ū^s'); m^f (ū^f' − ū^f) = −Δt C h (ū^f' − ū^s')
     assert abs(ms * (us - us0) + friction - cdt * (uw - us)) <= 1e-12 * scale
@@ -73,14 +73,14 @@ def test_sticking_grains_need_less_than_the_coulomb_bound(u_wall):
     assert abs(mf * (uw - uw0) + cdt * (uw - us)) <= 1e-12 * (mf + cdt)
     # the friction impulse that holds them lies inside the Coulomb bound Δt μ p_b
     impulse = -(ms * (us - us0) - cdt * (uw - us))
-    assert abs(impulse) <= dt * p[P.MIX_P0] * p_b
+    assert abs(impulse) <= dt * p[P.MIX_TAN_DELTA] * p_b
 
 
 def test_no_drag_without_mixture_fluid_and_no_friction_without_load():
     p = _params(10.0)
     e = np.array([0.0, 0.0, 0.0, 0.0, HS, HS * 2.0, 0.0, 0.0])
     layer_friction(e, 0.01, GC, 0.0, (p[P.RHO_S] - p[P.RHO_F]) * HS * GC, 0.0, 0.0, 0.0, p)
-    expected = 2.0 - 0.01 * p[P.MIX_P0] * (p[P.RHO_S] - p[P.RHO_F]) * GC / p[P.RHO_S]
+    expected = 2.0 - 0.01 * p[P.MIX_TAN_DELTA] * (p[P.RHO_S] - p[P.RHO_F]) * GC / p[P.RHO_S]
     assert math.isclose(e[5] / HS, expected, rel_tol=1e-14)
     # no load (p_b = 0): the step is the pure backward-Euler drag, momentum kept
     us, uw = _step(p, 1.0, 2.0, 0.01, 0.0, 0.0)
