@@ -250,6 +250,7 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
     with Engine(store, workers=0, scheduler=scheduler, progress=ref_callback,
                 note=say) as engine:
         reference, how = _reference(ref_scene, out / "reference.nc", engine, progress)
+        where = engine.describe() if how == "ran" else None
     keys = [member_key(scene) for _idx, _s, scene in scenes]
     stored = {}
     for key in dict.fromkeys(keys):
@@ -317,7 +318,7 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
         "target": label, "metric": metric, "target_error_m": target_error,
         "recommendation": recommendation,
         "best_error_m": float(np.nanmin(err)) if np.isfinite(err).any() else None,
-        "reference": ref_setting | {"reused": how != "ran", "from": how,
+        "reference": ref_setting | {"reused": how != "ran", "from": how, "ran": where,
                                     "estimated_error_m":
                                     _estimate_reference_error(grid, table, metric, ref_cells,
                                                               ref_setting)},

@@ -238,3 +238,36 @@ def test_an_interrupted_study_reruns_only_the_missing_settings(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     assert not again.exists()
+
+
+SMALL = ["--cells", "50", "--courant", "0.4", "--theta", "1.3", "--integrator", "ssp_rk2",
+         "--reference-cells", "100", "--repeat", "1", "-q"]
+
+
+def test_the_reference_runs_on_a_dask_scheduler_and_an_unreachable_one_exits_2(tmp_path):
+    import dask
+    import xarray as xr
+    from distributed import LocalCluster
+
+    here = tmp_path / "here"
+    res = runner.invoke(app, ["tradeoff", SCENE, "-o", str(here), *SMALL])
+    assert res.exit_code == 0, res.output
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        there = tmp_path / "there"
+        res = runner.invoke(app, ["tradeoff", SCENE, "-o", str(there), *SMALL,
+                                  "--scheduler", cluster.scheduler_address])
+    assert res.exit_code == 0, res.output
+    xr.testing.assert_identical(*(open_run(d / "reference.nc")[0].drop_attrs()
+                                  for d in (here, there)))
+    a, b = (json.loads((d / "tradeoff.json").read_text()) for d in (here, there))
+    assert [r["error_profile_rms"] for r in a["runs"]] == [r["error_profile_rms"]
+                                                           for r in b["runs"]]
+    assert a["reference"]["ran"] == "in this process"
+    assert b["reference"]["ran"] == f"on the dask scheduler {cluster.scheduler_address}"
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        res = runner.invoke(app, ["tradeoff", SCENE, "-o", str(tmp_path / "none"), *SMALL,
+                                  "--scheduler", "tcp://127.0.0.1:9"])
+    assert res.exit_code == 2, res.output
+    assert "cannot reach the dask scheduler at 'tcp://127.0.0.1:9'" in res.stderr
+    assert "Traceback" not in res.output
