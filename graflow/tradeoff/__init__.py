@@ -12,8 +12,12 @@ the same), and writes, atomically::
     out_dir/work_precision.png  error against wall time, the Pareto front marked
     out_dir/report.md           reference, recommendation, Pareto front
     out_dir/reference.nc        the reference run (graflow's NetCDF)
+    out_dir/store/              every run with its timings (graflow.sweep.store): a rerun
+                                after an interruption runs and times only what is missing
 
 Everything is validated before the first file is written (:class:`TradeoffInputError`).
+The timed runs run one after the other in this process (parallel runs would disturb each
+other's timings); a setting read back from the store keeps the timings measured when it ran.
 
 Each setting is timed ``repeat`` times (default :data:`DEFAULT_REPEAT`): its wall time is the
 fastest, its spread the slowest minus the fastest, its noise the second fastest minus the
