@@ -142,7 +142,7 @@ class _Problem:
         problems = [f"parameters.{k}.runs: {', '.join(sorted(set(p.runs) - set(self.runs)))} "
                     f"not among the runs ({', '.join(self.runs)})"
                     for k, p in spec.parameters.items() if p.runs and set(p.runs) - set(self.runs)]
-        problems += [f"measurements: case_fronts needs a case (base is a scene file)"
+        problems += ["measurements: case_fronts needs a case (base is a scene file)"
                      for m in spec.measurements if m.kind == "case_fronts" and self.case is None]
         problems += [f"measurements: {m.kind} of run {m.run} needs a curve"
                      for m in spec.measurements if m.kind != "case_fronts" and not m.curve]

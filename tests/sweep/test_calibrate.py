@@ -83,6 +83,17 @@ def test_calibration_spec_errors_exit_2(tmp_path):
     res = runner.invoke(app, ["calibrate", str(spec), "-w", "0"])
     assert res.exit_code == 2 and "parameters.fluid.manning_n: low must be < high" in res.stderr
     assert "Traceback" not in res.output
+    spec = write(tmp_path / "cal2.json", {
+        "base": "base.json",
+        "parameters": {"fluid.manning_n": {"low": 0.0, "high": 0.1, "runs": ["nope"]}},
+        "measurements": [{"run": "base", "kind": "case_fronts"},
+                         {"run": "base", "kind": "gauge_error"}]})
+    res = runner.invoke(app, ["calibrate", str(spec), "-w", "0"])
+    assert res.exit_code == 2, res.output
+    for text in ("parameters.fluid.manning_n.runs: nope not among the runs (base)",
+                 "case_fronts needs a case", "gauge_error of run base needs a curve"):
+        assert text in " ".join(res.stderr.split()), res.stderr
+    assert "Traceback" not in res.output
 
 
 def test_case_fronts_counts_every_scored_frame_and_a_vanished_front_at_its_travel():
