@@ -332,7 +332,7 @@ def coupled_friction_speed(e, u_rel, x0, a_dt, dt, p):
 @njit(cache=True, inline="always", error_model="numpy")
 def _under_saturated_interface(e, dt, gc, kappa, ug, us, p):
     """The friction between the pure-grain layer and the mixture grains under it (Eqs.
-    48–49, 84) on their slip w = ū^g − ū^s, implicit with the stopping rule, the normal load
+    48–49 with μ^i of Eqs. 82, 84) on their slip w = ū^g − ū^s, implicit with the stopping rule, the normal load
     of the grain layer, momentum conserved (and the slip bounded by the internal wave speed
     where ``slip_limit``); returns ``(ug, us, locked)``, locked where the slip stopped."""
     hg, hs, hw = e[HG], e[HS], e[HW]
@@ -355,7 +355,7 @@ def _under_saturated_interface(e, dt, gc, kappa, ug, us, p):
 @njit(cache=True, inline="always", error_model="numpy")
 def _over_saturated_interface(e, dt, gc, uf, us, uw, k_fluid, p):
     """The Manning friction between the pure-fluid layer and the mixture bulk under it (Eqs.
-    57–59); returns ``(uf, us, uw)``.
+    57–59 with C^f of Eq. 87); returns ``(uf, us, uw)``.
 
     Masses m1 = ρ^f* h^pf (fluid layer) and m2 = ρ^s* hs + ρ^f* hw (mixture); the bulk
     velocity ū^m = (ρ^s* hs ū^s + ρ^f* hw ū^f)/m2 (Eq. 40 with the 1/h^m cancelled). The

@@ -190,8 +190,8 @@ def _flux_difference(U, H, j, lam, geo, e):
 @njit(cache=True, inline="always", error_model="numpy")
 def _gravity(e, hg, hf, hs, hw, gs, gc, hoop_weight, dt):
     """The axisymmetric hoop pressure source ½ g cosζ h (layer total) h / r (graflow.grid)
-    and gravity along the bed g sinζ h of every layer and phase (Eqs. 48–49, 57–59, 66–71),
-    over dt."""
+    and gravity along the bed g sinζ h of every layer and phase (Eqs. 48–50, 57–59, 64–65,
+    68, 71), over dt."""
     hm = hs + hw
     hoop = dt * hoop_weight * 0.5 * gc
     e[QG] += hoop * hg * hg
@@ -207,7 +207,8 @@ def _gravity(e, hg, hf, hs, hw, gs, gc, hoop_weight, dt):
 @njit(cache=True, inline="always", error_model="numpy")
 def _phased_interplay(e, hm, gc, dphi, gamma, dt):
     """The phased interplay of the mixture over dt: ½ γ (h^m)² g cosζ ∂x φ^s on the grains
-    and −½ (h^m)² g cosζ ∂x φ^s = ½ (h^m)² g cosζ ∂x φ^f on the fluid (Eqs. 48–49)."""
+    and −½ (h^m)² g cosζ ∂x φ^s = ½ (h^m)² g cosζ ∂x φ^f on the fluid (Eqs. 49–50,
+    58–59, 64–65)."""
     e[QS] += dt * 0.5 * gamma * hm * hm * gc * dphi
     e[QW] -= dt * 0.5 * hm * hm * gc * dphi
 
