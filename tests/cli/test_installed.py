@@ -116,7 +116,10 @@ def test_the_wheel_holds_graflow_only_with_scenes_data_and_licences(installed):
                    "graflow/data/README.md", "graflow/data/webb-2024/README.md",
                    "graflow/data/webb-2024/Experimental_Conditions.txt",
                    "graflow/data/webb-2024/LICENSE_CC-BY-4.0.txt",
-                   "graflow/datadir.py", "graflow/examples.py"):
+                   "graflow/datadir.py", "graflow/examples.py",
+                   # the Webb calibration the case report shows
+                   "graflow/experiments/calibration/webb-2024.yaml",
+                   "graflow/experiments/calibration/webb-2024/calibration.json"):
         assert member in names, member
     scenes = {Path(n).name for n in names if n.startswith("graflow/experiments/scenes/")}
     assert scenes == {p.name for p in (REPO / "experiments" / "scenes").glob("*.yaml")}
