@@ -1,7 +1,8 @@
 """The two-phase path: binds a scene with a saturated mixture (or with grains and fluid
 together) to the stacked kernels of :mod:`graflow.numerics.mixture_stepper`.
 
-The validated scene is flattened here, once, into the parameter vector laid out by
+The validated scene is flattened here, once, into the kernels' records
+(:mod:`graflow.numerics.records`) and the closure record of
 :mod:`graflow.numerics.mixture_params`.
 """
 
@@ -26,8 +27,9 @@ ROW_NAMES = ("grain_layer_thickness", "grain_layer_momentum", "fluid_layer_thick
              "mixture_fluid_volume", "mixture_fluid_momentum")
 
 
-def parameters(scene) -> np.ndarray:
-    """The flat parameter vector of the two-phase kernels."""
+def parameters(scene) -> MP.MixtureParameters:
+    """The closure record of the two-phase kernels (graflow.numerics.mixture_params), built
+    in a flat array at the positions of its fields."""
 
     from graflow.schemas import Fluid, Grains
 
@@ -62,7 +64,7 @@ def parameters(scene) -> np.ndarray:
     p[MP.INV_RHO_S] = 1.0 / p[MP.RHO_S]
     p[MP.GAMMA] = p[MP.RHO_F] / p[MP.RHO_S]
     p[MP.DRAG_K] = KOZENY_CARMAN * p[MP.ETA] / (p[MP.DIAM] * p[MP.DIAM])
-    return p
+    return MP.MixtureParameters(*map(float, p))
 
 
 def initial_state(scene, grid: Grid1D) -> np.ndarray:

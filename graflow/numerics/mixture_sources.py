@@ -22,7 +22,6 @@ import math
 
 from numba import njit
 
-from graflow.numerics import mixture_params as P
 from graflow.numerics.rows import HF, HG, HS, HW, QF, QG, QS, QW
 from graflow.physics.laws import COULOMB, MU_I, MU_IV  # noqa: F401
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
@@ -201,8 +200,8 @@ def _extra_load(e, gc, kappa, p):
     of the mixture and the weight of an upper grain layer."""
     hg, hs, hw = e[HG], e[HS], e[HW]
     ug, us, uw = _vel(hg, e[QG]), _vel(hs, e[QS]), _vel(hw, e[QW])
-    return p[P.RHO_S] * (kappa * hs * (us * us - p[P.GAMMA] * uw * uw)
-                         + p[P.PHI_G] * hg * (gc + kappa * ug * ug))
+    return p.rho_s * (kappa * hs * (us * us - p.gamma * uw * uw)
+                         + p.phi_g * hg * (gc + kappa * ug * ug))
 
 
 @njit(cache=True, error_model="numpy")
@@ -214,10 +213,10 @@ def bed_pressure(e, gc, kappa, u_wall, p):
     hm = hs + hw
     us = _vel(hs, e[QS]) - u_wall
     p_extra = _extra_load(e, gc, kappa, p)
-    pc, tp, pe = contact_pressure(hm, shear_thickness(hm, hg, p[P.DIAM]), hs / hm, us,
-                                  p_extra, p[P.RHO_S], p[P.RHO_F], gc, p[P.ETA], p[P.DIAM],
-                                  p[P.PHI_C], p[P.PHI_LO], p[P.K2], p[P.K3], p[P.K4],
-                                  p[P.DILATANCY] > 0.5)
+    pc, tp, pe = contact_pressure(hm, shear_thickness(hm, hg, p.diameter), hs / hm, us,
+                                  p_extra, p.rho_s, p.rho_f, gc, p.eta, p.diameter,
+                                  p.phi_c, p.phi_lo, p.k2, p.k3, p.k4,
+                                  p.dilatancy > 0.5)
     return pc, tp, pe, p_extra
 
 
@@ -227,8 +226,8 @@ def dilatancy_active(e, p):
     thicker than h_min and than one grain diameter d (a sub-grain film has no skeleton to
     dilate: graflow's closure, docs/two-phase.md Section 4), holding both phases."""
     hs, hw = e[HS], e[HW]
-    return (p[P.DILATANCY] > 0.5 and hs > 0.0 and hw > 0.0
-            and hs + hw > max(p[P.H_MIN], p[P.DIAM]))
+    return (p.dilatancy > 0.5 and hs > 0.0 and hw > 0.0
+            and hs + hw > max(p.h_min, p.diameter))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -236,7 +235,7 @@ def buoyant_weight(e, gc, p):
     """P0 = (ρ^s* − ρ^f*) h^m φ^s g cosζ [Pa] (Eq. 79, ≥ 0): the particle pressure without
     excess pore pressure, which the basal friction of a cell without dilatancy uses (the
     friction of a dilating cell takes its contact pressure at the new speed instead)."""
-    return max((p[P.RHO_S] - p[P.RHO_F]) * e[HS] * gc, 0.0) if e[HS] > 0.0 else 0.0
+    return max((p.rho_s - p.rho_f) * e[HS] * gc, 0.0) if e[HS] > 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -245,8 +244,8 @@ def cap_packing(e, p):
     layer (or takes fluid of an upper fluid layer first, :func:`move_to_fraction`): φ^s ≤
     φ_max however the fluxes of its two phases left it (closest packing)."""
     hs, hw = e[HS], e[HW]
-    if hw > 0.0 and hs + hw > p[P.H_MIN] and hs > p[P.PHI_MAX] * (hs + hw):
-        move_to_fraction(e, p[P.PHI_MAX], p[P.PHI_G])
+    if hw > 0.0 and hs + hw > p.h_min and hs > p.phi_max * (hs + hw):
+        move_to_fraction(e, p.phi_max, p.phi_g)
 
 
 @njit(cache=True, error_model="numpy")
@@ -264,15 +263,15 @@ def dilatancy_relaxation(e, dt, gc, kappa, u_wall, p):
     hm = hs + hw
     phi0 = hs / hm
     us = _vel(hs, e[QS]) - u_wall
-    h_sh = shear_thickness(hm, hg, p[P.DIAM])
+    h_sh = shear_thickness(hm, hg, p.diameter)
     _, tp, _, p_extra = bed_pressure(e, gc, kappa, u_wall, p)
-    phi_star = equilibrium_volume_fraction(hm, h_sh, phi0, us, p_extra, p[P.RHO_S],
-                                           p[P.RHO_F], gc, p[P.ETA], p[P.PHI_C], p[P.PHI_LO],
-                                           p[P.K2])
-    rate = 3.0 * abs(us) / h_sh * relaxation_slope(tp, phi0, phi_star, p[P.K3])
-    phi1 = min(relaxed_volume_fraction(phi0, phi_star, rate, dt), p[P.PHI_MAX])
+    phi_star = equilibrium_volume_fraction(hm, h_sh, phi0, us, p_extra, p.rho_s,
+                                           p.rho_f, gc, p.eta, p.phi_c, p.phi_lo,
+                                           p.k2)
+    rate = 3.0 * abs(us) / h_sh * relaxation_slope(tp, phi0, phi_star, p.k3)
+    phi1 = min(relaxed_volume_fraction(phi0, phi_star, rate, dt), p.phi_max)
     if phi1 != phi0:
-        move_to_fraction(e, phi1, p[P.PHI_G])
+        move_to_fraction(e, phi1, p.phi_g)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -292,10 +291,10 @@ def _hyperbolic_slip(w, gc, rho_upper, rho_lower, h_total):
 @njit(cache=True, inline="always", error_model="numpy")
 def _grain_friction(law, u, h, dt, normal, p, gain):
     if law == COULOMB:
-        return coulomb_velocity(u, dt, normal * gain, p[P.GRAIN_TAN_DELTA])
+        return coulomb_velocity(u, dt, normal * gain, p.grain_tan_delta)
     if law == MU_I:
-        return mu_i_velocity(u, h, dt, normal, p[P.GRAIN_MU1], p[P.GRAIN_MU2], p[P.GRAIN_I0],
-                             p[P.DIAM], p[P.PHI_G], p[P.H_MIN], gain)
+        return mu_i_velocity(u, h, dt, normal, p.grain_mu1, p.grain_mu2, p.grain_i0,
+                             p.diameter, p.phi_g, p.h_min, gain)
     return math.nan  # not a registered code (graflow.physics.laws binds only those)
 
 
@@ -310,9 +309,9 @@ def feedback_coefficients(hg, hs, hw, p):
     (Iv = q |ū^s|/p_c) and the shear thickness h_γ."""
     hm = hs + hw
     phi = hs / hm
-    h_sh = shear_thickness(hm, hg, p[P.DIAM])
-    return (phi, pore_pressure_per_speed(hm, phi, p[P.ETA], p[P.DIAM], p[P.K4]),
-            3.0 * p[P.ETA] / h_sh, h_sh)
+    h_sh = shear_thickness(hm, hg, p.diameter)
+    return (phi, pore_pressure_per_speed(hm, phi, p.eta, p.diameter, p.k4),
+            3.0 * p.eta / h_sh, h_sh)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -321,12 +320,12 @@ def coupled_friction_speed(e, u_rel, x0, a_dt, dt, p):
     (graflow.physics.coupled_friction.coupled_mu_iv_speed on the cell's coefficients;
     Coulomb: μ = tanδ without rate terms; the relaxation over ``dt``)."""
     phi, e1, q, h_sh = feedback_coefficients(e[HG], e[HS], e[HW], p)
-    coulomb = int(p[P.MIX_LAW]) == COULOMB
-    mu1 = p[P.MIX_TAN_DELTA] if coulomb else p[P.MIX_MU1]
-    return coupled_mu_iv_speed(abs(u_rel), a_dt, x0, e1, p[P.K3] * (phi - p[P.PHI_C]),
-                               p[P.K3], p[P.K2] * q, q, phi, p[P.PHI_C], p[P.PHI_LO], mu1,
-                               mu1 if coulomb else p[P.MIX_MU2], p[P.MIX_I0],
-                               0.0 if coulomb else 1.0, p[P.PHI_MAX], 3.0 / h_sh, dt)
+    coulomb = int(p.mix_law) == COULOMB
+    mu1 = p.mix_tan_delta if coulomb else p.mix_mu1
+    return coupled_mu_iv_speed(abs(u_rel), a_dt, x0, e1, p.k3 * (phi - p.phi_c),
+                               p.k3, p.k2 * q, q, phi, p.phi_c, p.phi_lo, mu1,
+                               mu1 if coulomb else p.mix_mu2, p.mix_i0,
+                               0.0 if coulomb else 1.0, p.phi_max, 3.0 / h_sh, dt)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -337,14 +336,14 @@ def _under_saturated_interface(e, dt, gc, kappa, ug, us, p):
     where ``slip_limit``); returns ``(ug, us, locked)``, locked where the slip stopped."""
     hg, hs, hw = e[HG], e[HS], e[HW]
     hm = hs + hw
-    mg = p[P.PHI_G] * hg
+    mg = p.phi_g * hg
     normal = gc + kappa * ug * ug
     locked = False
     if normal > 0.0 and hs > 0.0:
-        w = _grain_friction(int(p[P.GRAIN_LAW]), ug - us, hg, dt, normal, p, 1.0 + mg / hs)
-        if p[P.SLIP_LIMIT] > 0.5:
-            w = _hyperbolic_slip(w, gc, p[P.PHI_G] * p[P.RHO_S],
-                                 p[P.RHO_S] * hs / hm + p[P.RHO_F] * hw / hm, hg + hm)
+        w = _grain_friction(int(p.grain_law), ug - us, hg, dt, normal, p, 1.0 + mg / hs)
+        if p.slip_limit > 0.5:
+            w = _hyperbolic_slip(w, gc, p.phi_g * p.rho_s,
+                                 p.rho_s * hs / hm + p.rho_f * hw / hm, hg + hm)
         mom = mg * ug + hs * us
         us = (mom - mg * w) / (mg + hs)
         ug = us + w
@@ -365,7 +364,7 @@ def _over_saturated_interface(e, dt, gc, uf, us, uw, k_fluid, p):
     thicknesses only: they stay off the chain of the velocity update."""
     hf, hs, hw = e[HF], e[HS], e[HW]
     hm = hs + hw
-    rho_s, rho_f = p[P.RHO_S], p[P.RHO_F]
+    rho_s, rho_f = p.rho_s, p.rho_f
     m1 = rho_f * hf
     ms, mw = rho_s * hs, rho_f * hw
     m2 = ms + mw
@@ -375,13 +374,13 @@ def _over_saturated_interface(e, dt, gc, uf, us, uw, k_fluid, p):
     um = (ms * us + mw * uw) * inv_m2
     dv = uf - um
     dv_new = manning_velocity(dv, dt, k_fluid * (1.0 + m1 * inv_m2))
-    if p[P.SLIP_LIMIT] > 0.5:
+    if p.slip_limit > 0.5:
         dv_new = _hyperbolic_slip(dv_new, gc, rho_f, m2 / hm, hf + hm)
     change = dv - dv_new
     uf -= change * w1
     dm = change * m1 * w1 * per_mass  # impulse/(ρ^f* h^m)
     uw += dm
-    us += dm * p[P.GAMMA]  # impulse/(ρ^s* h^m) = γ impulse/(ρ^f* h^m)
+    us += dm * p.gamma  # impulse/(ρ^s* h^m) = γ impulse/(ρ^f* h^m)
     return uf, us, uw
 
 
@@ -394,14 +393,14 @@ def _drag_coupled_velocity(e, dt, kappa, p_b, ug, us, uw, locked, gc, p):
     the load and, locked to them, in the mass (model-notes 7). Returns ``(u_star, load,
     load_m, share, m_tot)``."""
     hg, hs, hw = e[HG], e[HS], e[HW]
-    phi_g, gamma, inv_rho_s = p[P.PHI_G], p[P.GAMMA], p[P.INV_RHO_S]
+    phi_g, gamma, inv_rho_s = p.phi_g, p.gamma, p.inv_rho_s
     load = (p_b * inv_rho_s + kappa * hs * (us * us - gamma * uw * uw)
             + phi_g * hg * (gc + kappa * ug * ug))
     mass = hs + (phi_g * hg if locked else 0.0)
-    mf = p[P.RHO_F] * hw
+    mf = p.rho_f * hw
     share = 0.0
     if hw > 0.0:
-        share = implicit_drag_share_of_phases(dt * p[P.DRAG_K], hs, hw, p[P.RHO_F])
+        share = implicit_drag_share_of_phases(dt * p.drag_k, hs, hw, p.rho_f)
     c = share * mf * inv_rho_s  # in grain volume per area, as mass
     m_tot = mass + c
     # a subnormal film (hs ~ 1e-309) would give 1/(mass + c) = inf and 0 · inf = NaN
@@ -424,9 +423,9 @@ def _needs_coupled_solve(e, gc, p_b, load, u_rel, p):
     take it at the new speed; returns ``(coupled, x0)`` with x0 the load [Pa]."""
     phi, e1, q, _ = feedback_coefficients(e[HG], e[HS], e[HW], p)
     w = abs(u_rel)
-    x0 = buoyant_weight(e, gc, p) + p[P.RHO_S] * load - p_b
-    a_dil = p[P.K3] * (phi - p[P.PHI_C])
-    bound = e1 * w * (abs(a_dil) + p[P.K3] * p[P.K2] * q * w / max(x0, 1e-300))
+    x0 = buoyant_weight(e, gc, p) + p.rho_s * load - p_b
+    a_dil = p.k3 * (phi - p.phi_c)
+    bound = e1 * w * (abs(a_dil) + p.k3 * p.k2 * q * w / max(x0, 1e-300))
     return bound > 1e-6 * x0, x0
 
 
@@ -449,7 +448,7 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     hg, hf, hs, hw = e[HG], e[HF], e[HS], e[HW]
     hm = hs + hw
     ug, uf, us, uw = _vel(hg, e[QG]), _vel(hf, e[QF]), _vel(hs, e[QS]), _vel(hw, e[QW])
-    mixture = hm > p[P.H_MIN]
+    mixture = hm > p.h_min
     locked = False
     if mixture and hg > 0.0:
         ug, us, locked = _under_saturated_interface(e, dt, gc, kappa, ug, us, p)
@@ -469,16 +468,16 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
                 coupled, x0 = _needs_coupled_solve(e, gc, p_b, load, u_star - u_wall, p)
                 if coupled:
                     return (ug, uf, u_star, uw, share, locked, COUPLED, u_star - u_wall, 0.0,
-                            0.0, x0, dt * p[P.INV_RHO_S] / m_tot)
-            if int(p[P.MIX_LAW]) == COULOMB:
-                us = (coulomb_velocity(u_star - u_wall, dt, load_m, p[P.MIX_TAN_DELTA])
+                            0.0, x0, dt * p.inv_rho_s / m_tot)
+            if int(p.mix_law) == COULOMB:
+                us = (coulomb_velocity(u_star - u_wall, dt, load_m, p.mix_tan_delta)
                       + u_wall)
             else:
                 # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h_γ (Eq. 85 on the shear thickness, as
                 # the dilatancy) and p the whole normal stress the grain contacts carry
                 # (ρ^s · load, the p_c of the dilatancy), so that μ p stays finite as p → 0
-                h_sh = shear_thickness(hm, hg, p[P.DIAM])
-                c_v = 3.0 * p[P.ETA] / (h_sh * p[P.RHO_S] * load)
+                h_sh = shear_thickness(hm, hg, p.diameter)
+                c_v = 3.0 * p.eta / (h_sh * p.rho_s * load)
                 return (ug, uf, u_star, uw, share, locked, FIXED_LOAD, u_star - u_wall,
                         load_m, c_v, 0.0, 0.0)
         else:
@@ -498,11 +497,11 @@ def friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_flui
         uw += (us - uw) * share
     if locked:
         ug = us
-    if not hs + hw > p[P.H_MIN]:  # basal friction relative to the (moving) bed
+    if not hs + hw > p.h_min:  # basal friction relative to the (moving) bed
         if hg > 0.0:
             normal = gc + kappa * ug * ug
             if normal > 0.0:
-                ug = _grain_friction(int(p[P.GRAIN_LAW]), ug - u_wall, hg, dt, normal, p,
+                ug = _grain_friction(int(p.grain_law), ug - u_wall, hg, dt, normal, p,
                                      1.0) + u_wall
         if hf > 0.0 and k_fluid > 0.0:
             uf = manning_velocity(uf - u_wall, dt, k_fluid) + u_wall
@@ -526,8 +525,8 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt = (
         friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p))
     if mode == FIXED_LOAD:
-        us = mu_iv_velocity(u_rel, dt, load_m, c_v, p[P.MIX_MU1], p[P.MIX_MU2], p[P.MIX_I0],
-                            p[P.PHI_C]) + u_wall
+        us = mu_iv_velocity(u_rel, dt, load_m, c_v, p.mix_mu1, p.mix_mu2, p.mix_i0,
+                            p.phi_c) + u_wall
     elif mode == COUPLED:
         us = math.copysign(coupled_friction_speed(e, u_rel, x0, a_dt, dt, p), u_rel) + u_wall
     friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_fluid, u_wall, p)

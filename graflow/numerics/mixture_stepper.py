@@ -17,7 +17,6 @@ import math
 import numpy as np
 from numba import njit
 
-from graflow.numerics import mixture_params as P
 from graflow.numerics.boundary import NG
 from graflow.numerics.multilayer import (N_FX, NPAIR, ZEROED, fill_ghosts_stack, fluxes_stack,
                                         reconstruct_stack)
@@ -126,17 +125,17 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
         phi, e1, q, h_sh = feedback_coefficients(Uout[HG, j], Uout[HS, j], Uout[HW, j], p)
         kf[C_W, k] = abs(kf[C_U, k])
         kf[C_E1, k] = e1
-        kf[C_K2Q, k] = p[P.K2] * q
+        kf[C_K2Q, k] = p.k2 * q
         kf[C_Q, k] = q
         kf[C_PHI, k] = phi
         kf[C_SHEAR, k] = 3.0 / h_sh
-    coulomb = int(p[P.MIX_LAW]) == COULOMB
+    coulomb = int(p.mix_law) == COULOMB
     # Coulomb: μ = tanδ without rate terms (μ1 = μ2 = tanδ, no I0)
-    mu1 = p[P.MIX_TAN_DELTA] if coulomb else p[P.MIX_MU1]
+    mu1 = p.mix_tan_delta if coulomb else p.mix_mu1
     coupled_mu_iv_speeds(kf[C_W], kf[C_ADT], kf[C_X0], kf[C_E1], kf[C_K2Q], kf[C_Q],
-                         kf[C_PHI], kf[C_SHEAR], p[P.K3], p[P.PHI_C], p[P.PHI_LO], mu1,
-                         mu1 if coulomb else p[P.MIX_MU2], p[P.MIX_I0],
-                         0.0 if coulomb else 1.0, p[P.PHI_MAX], dt, kf[C_S], kf[C_LO],
+                         kf[C_PHI], kf[C_SHEAR], p.k3, p.phi_c, p.phi_lo, mu1,
+                         mu1 if coulomb else p.mix_mu2, p.mix_i0,
+                         0.0 if coulomb else 1.0, p.phi_max, dt, kf[C_S], kf[C_LO],
                          kf[C_HI], kf[C_STATE], kf[C_OUT], kf[C_PHI1], count)
     for k in range(count):
         j = int(kf[C_CELL, k])
@@ -150,7 +149,7 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
         # the dilatancy relaxation at the new speed: the solve's (the φ^s its friction
         # pressure took, as dilatancy_relaxation would give it on a bed without curvature)
         if kf[C_PHI1, k] != kf[C_PHI, k]:
-            move_to_fraction(e, kf[C_PHI1, k], p[P.PHI_G])
+            move_to_fraction(e, kf[C_PHI1, k], p.phi_g)
         for r in range(ROWS):
             Uout[r, j] = e[r]
 
@@ -162,8 +161,8 @@ def _fixed_load_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
     (physics.mixture.mu_iv_velocities), then the rest of their friction and their dilatancy
     relaxation on the new velocity (a dilating cell whose pore-pressure feedback is
     negligible is in this batch too)."""
-    mu_iv_velocities(kf[B_U], dt, kf[B_LOAD], kf[B_CV], p[P.MIX_MU1], p[P.MIX_MU2],
-                     p[P.MIX_I0], p[P.PHI_C], kf[B_OUT], count)
+    mu_iv_velocities(kf[B_U], dt, kf[B_LOAD], kf[B_CV], p.mix_mu1, p.mix_mu2,
+                     p.mix_i0, p.phi_c, kf[B_OUT], count)
     for k in range(count):
         j = int(kf[B_CELL, k])
         for r in range(ROWS):
@@ -264,16 +263,16 @@ def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, cou
     A cell whose μ(Iv) basal friction is left to a batch solve is stored in the rows B_*
     (fixed load) or C_* (contact pressure at the new speed) of kf; returns the batch sizes
     ``(batch, coupled)``."""
-    h_min = p[P.H_MIN]
-    settle_dilute_mixture(e, p[P.PHI_SETTLE], p[P.PHI_G])
-    mix_pure_layers(e, p[P.PHI_G])
+    h_min = p.h_min
+    settle_dilute_mixture(e, p.phi_settle, p.phi_g)
+    mix_pure_layers(e, p.phi_g)
     cap_packing(e, p)
     p_b = buoyant_weight(e, gc, p)
     if a0 == 0.0 and manning:  # Manning's k from the first stage, kept
-        kf[KF_FLUID, j] = (manning_coefficient(e[HF], p[P.G], p[P.MANNING], h_min)
+        kf[KF_FLUID, j] = (manning_coefficient(e[HF], p.gravity, p.manning_n, h_min)
                            if e[HF] > 0.0 else 0.0)
         hm_e = e[HS] + e[HW]
-        kf[KF_MIX, j] = (manning_coefficient(hm_e, p[P.G], p[P.MANNING], h_min)
+        kf[KF_MIX, j] = (manning_coefficient(hm_e, p.gravity, p.manning_n, h_min)
                          if hm_e > 0.0 else 0.0)
     k_fluid = kf[KF_FLUID, j] if manning else 0.0
     k_mix = kf[KF_MIX, j] if manning else 0.0
@@ -363,9 +362,9 @@ def update_stack(U, U0, a0, a1, dt, Uout, w, bed, sch, p):
     lam = dt / bed.dx
     inv_dx = 1.0 / bed.dx
     dt_f = a1 * dt
-    h_min, phi_g, gamma, theta = p[P.H_MIN], p[P.PHI_G], p[P.GAMMA], sch.limiter_theta
+    h_min, phi_g, gamma, theta = p.h_min, p.phi_g, p.gamma, sch.limiter_theta
     neg_tol = -1e-9 * h_min
-    manning = p[P.MANNING] > 0.0
+    manning = p.manning_n > 0.0
     H, R, kf, e, bad, geo = w.H, w.R, w.kf, w.e, w.bad, bed.geo
     gs_c, gc_c, kappa_c = bed.gs_c, bed.gc_c, bed.kappa_c
     batch = 0  # cells whose μ(Iv) basal friction is solved together (rows B_* of kf)
@@ -399,7 +398,7 @@ def update_stack(U, U0, a0, a1, dt, Uout, w, bed, sch, p):
         if hw > 0.0:
             s_rate -= (R[j] - R[j - 1]) * inv_dx  # − ∂x(h^m φ^f (ū^s − ū^f))
         code, neg_value = _screen_euler_stage(e, j, code, neg_tol, bad, neg_value)
-        mass_transfer(e, s_rate, dt, phi_g, p[P.PHI_MAX])
+        mass_transfer(e, s_rate, dt, phi_g, p.phi_max)
         # Heun combination, then the stiff steps over a1 dt on the combined value (L-stable,
         # see graflow.numerics.stepper.update)
         for r in range(ROWS):
@@ -446,7 +445,7 @@ def _stage(U, w, bed, sch, p, wb, var_idx, n_var):
     present = reconstruct_stack(U, sch.limiter_theta, w.UL, w.UR, speed, zeroed,
                                 max(first - 1, 1), min(last + 2, n_tot - 1), wb, var_idx,
                                 n_var, bed.gs_c, bed.gc_e, bed.dx)  # speed: scratch
-    fluxes_stack(w.UL, w.UR, bed.gc_e, p[P.H_MIN], bed.left, bed.right, w.H, w.R, speed,
+    fluxes_stack(w.UL, w.UR, bed.gc_e, p.h_min, bed.left, bed.right, w.H, w.R, speed,
                  present, sc, zeroed, max(first - 1, ng - 1), min(last + 1, ng + n))
     sc[ZEROED, 0] = (~present) & ((1 << NPAIR) - 1)  # absent now: their rows are zero
     a = 0.0
@@ -510,7 +509,7 @@ def advance_stack(U, w, bed, sch, p, gauges, t, t_end, max_steps, g_next):
     """Advance the stacked state U in place from t towards t_end by at most max_steps steps
     of the ``sch.stages``-stage SSP Runge–Kutta method (as
     :func:`graflow.numerics.stepper.advance`, whole-step halving included), with the work
-    arrays ``w``, the bed ``bed``, the scheme ``sch``, the parameter vector ``p`` and the
+    arrays ``w``, the bed ``bed``, the scheme ``sch``, the closures ``p`` and the
     gauge buffers ``gauges`` (:mod:`graflow.numerics.records`); gauges sample the 8 rows."""
     ng = NG
     n = U.shape[1] - 2 * ng
@@ -571,7 +570,7 @@ def diagnostics(U, gc_c, kappa_c, u_wall, p, ng, p_b, p_e, regime):
     (regime codes: graflow.numerics.rows; a layer is present where it is thicker than h_min);
     the shear is taken relative to the bed velocity ``u_wall``, as in :func:`update_stack`."""
     n = U.shape[1] - 2 * ng
-    h_min = p[P.H_MIN]
+    h_min = p.h_min
     e = np.zeros(ROWS)
     for i in range(n):
         j = i + ng

@@ -23,8 +23,8 @@ Single medium (:mod:`graflow.numerics.stepper`):
 
 Two phases (:mod:`graflow.numerics.mixture_stepper`): :class:`StackWork`,
 :class:`StackGeometry`, :class:`StackScheme` and :class:`StackGauges`; the state is the
-8-row array ``U`` itself (:mod:`graflow.numerics.rows`), the closures the flat vector ``p``
-of :mod:`graflow.numerics.mixture_params` (docs/numerics.md says why it stays flat).
+8-row array ``U`` itself (:mod:`graflow.numerics.rows`), the closures the record
+:class:`graflow.numerics.mixture_params.MixtureParameters` ``p``.
 """
 
 from __future__ import annotations
@@ -147,7 +147,7 @@ class StackGeometry(NamedTuple):
 
 
 class StackScheme(NamedTuple):
-    """The numerics of a two-phase run the parameter vector does not hold: limiter θ,
+    """The numerics of a two-phase run the closure record does not hold: limiter θ,
     Courant number, Runge–Kutta stages and the most halvings of a step."""
 
     limiter_theta: float

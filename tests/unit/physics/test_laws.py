@@ -129,9 +129,7 @@ def test_an_unregistered_kind_fails_at_bind_time_naming_role_and_allowed(role, k
 
 
 def test_an_unknown_code_gives_nan_in_the_kernels_never_another_law():
-    p = [0.0] * MP.N_PARAMS
-    import numpy as np
-    p = np.array(p)
+    p = MP.MixtureParameters(*[0.0] * MP.N_PARAMS)
     assert math.isnan(_grain_friction(99, 1.0, 0.1, 1e-3, 9.81, p, 1.0))
     from graflow.numerics.records import LayerFriction
 
