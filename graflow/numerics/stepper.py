@@ -56,58 +56,42 @@ def _friction(fr, u_star, h, dt, normal, h_min, k):
     return math.nan
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _euler_cell(h, q, j, lam, dt, Hh, Hq, geo, neg_tol):
-    """The forward-Euler stage value (h^e, q^e) of cell j: the flux difference with the
-    axisymmetric face weights and the gravity source g sinζ h plus the hoop pressure
-    source (Eqs. 66–71); a thickness within round-off below 0 becomes 0 (a drying front)."""
-    r_e, inv_r = geo.r_e, geo.inv_r_c[j]
-    he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r
-    qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r
-          + dt * geo.gs_c[j] * h[j] + dt * geo.hoop[j] * 0.5 * geo.gc_c[j] * h[j] * h[j])
-    if he < 0.0 and he > neg_tol:
-        he = 0.0  # round-off at a drying front
-    return he, qe
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _check_cell(code, j, he, hn, qn, neg_tol, h_out, bad):
-    """The failure code after cell j (the first failure counts): a stage value below
-    round-off (its value replaces the result in h_out), a negative or NaN combined thickness,
-    a non-finite momentum; the cell goes to ``bad[BAD_CELL]``."""
-    if code == OK:
-        if he < neg_tol:  # a stage value below round-off: positivity lost
-            code = NEGATIVE_THICKNESS
-            bad[BAD_CELL] = j - NG
-            h_out[j] = he
-        elif not hn >= 0.0:
-            code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
-            bad[BAD_CELL] = j - NG
-        elif qn != qn or abs(qn) == math.inf:
-            code = NAN_MOMENTUM
-            bad[BAD_CELL] = j - NG
-    return code
-
-
 @njit(cache=True, error_model="numpy")
-def _update_frictionless(h, q, h0, q0, a0, a1, dt, Hh, Hq, geo, sch, h_out, q_out, bad):
+def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r_c, hoop,
+                         h_min, h_out, q_out, bad):
     """:func:`update` without friction (no velocity division: a separate loop, so that
     LLVM vectorises both; branching on the law inside one loop measured slower, Coulomb
-    74 → 48 M cell-updates/s)."""
+    74 → 48 M cell-updates/s). The loop takes plain arrays: fields read from a record or
+    helpers inlined inside it measured 30 % slower (59 → 44 M cell-updates/s)."""
     ng = NG
     n = h.shape[0] - 2 * ng
-    lam = dt / geo.dx
-    neg_tol = -1e-9 * sch.h_min
+    lam = dt / dx
+    neg_tol = -1e-9 * h_min
     code = OK
     for j in range(ng, ng + n):
-        he, qe = _euler_cell(h, q, j, lam, dt, Hh, Hq, geo, neg_tol)
+        # the flux difference, gravity g sinζ h and the hoop pressure source (Eqs. 69–71)
+        he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
+        qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r_c[j]
+              + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
+        if he < 0.0 and he > neg_tol:
+            he = 0.0  # round-off at a drying front
         hn = a0 * h0[j] + a1 * he
         qn = a0 * q0[j] + a1 * qe
         if not hn > 0.0:
             qn = 0.0  # no momentum without mass (what the friction step gives)
         h_out[j] = hn
         q_out[j] = qn
-        code = _check_cell(code, j, he, hn, qn, neg_tol, h_out, bad)
+        if code == OK:
+            if he < neg_tol:  # a stage value below round-off: positivity lost
+                code = NEGATIVE_THICKNESS
+                bad[BAD_CELL] = j - ng
+                h_out[j] = he
+            elif not hn >= 0.0:
+                code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
+                bad[BAD_CELL] = j - ng
+            elif qn != qn or abs(qn) == math.inf:
+                code = NAN_MOMENTUM
+                bad[BAD_CELL] = j - ng
     return code
 
 
@@ -145,8 +129,8 @@ def occupied_range(h, h0, ng, n):
     return cells_around(min(a, a0), max(b, b0), ng, n)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _zero_outside(j0, j1, a0, h_out, q_out, kf, fr, sch):
+@njit(cache=True, error_model="numpy")
+def _zero_outside(j0, j1, a0, h_out, q_out, kf, law, n_manning, g, h_min):
     """The interior cells outside [j0, j1) (farther than one cell from any thickness of h
     or h0): no flux reaches them, their result is zero and, in the first stage, Manning's k
     that of h_min, exactly what the cell loop gives them (a dry bed ahead of a front is not
@@ -159,8 +143,8 @@ def _zero_outside(j0, j1, a0, h_out, q_out, kf, fr, sch):
     for j in range(j1, ng + n):
         h_out[j] = 0.0
         q_out[j] = 0.0
-    if fr.law == MANNING and a0 == 0.0:
-        k_dry = manning_coefficient(0.0, sch.gravity, fr.manning_n, sch.h_min)
+    if law == MANNING and a0 == 0.0:
+        k_dry = manning_coefficient(0.0, g, n_manning, h_min)
         kf[ng:j0] = k_dry
         kf[j1:ng + n] = k_dry
 
@@ -182,41 +166,67 @@ def update(h, q, h0, q0, a0, a1, dt, h_out, q_out, w, geo, fr, sch, drain, Hd, H
     (:func:`graflow.numerics.well_balance.drained_fluxes`, into the scratch Hd, Hqd; 1, or
     2 on a periodic domain; 0: none).
     """
-    Hh, Hq = w.Hh, w.Hq
+    Hh, Hq, dx, h_min = w.Hh, w.Hq, geo.dx, sch.h_min
+    gs_c, gc_c, kappa_c, r_e, inv_r_c, hoop, u_wall = (geo.gs_c, geo.gc_c, geo.kappa_c, geo.r_e,
+                                                       geo.inv_r_c, geo.hoop, geo.u_wall)
     if drain > 0:
-        drained_fluxes(h, Hh, Hq, dt, geo.dx, drain == 2, Hd, Hqd)
+        drained_fluxes(h, Hh, Hq, dt, dx, drain == 2, Hd, Hqd)
         Hh = Hd
         Hq = Hqd
     if fr.law == NO_FRICTION:
-        return _update_frictionless(h, q, h0, q0, a0, a1, dt, Hh, Hq, geo, sch, h_out, q_out,
-                                    w.bad)
+        return _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e,
+                                    inv_r_c, hoop, h_min, h_out, q_out, w.bad)
+    return _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
+                            inv_r_c, hoop, u_wall, h_min, sch.gravity, fr, h_out, q_out, w.kf,
+                            w.bad)
+
+
+@njit(cache=True, error_model="numpy")
+def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
+                     hoop, u_wall, h_min, g, fr, h_out, q_out, kf, bad):
+    """:func:`update` with the friction step of the law ``fr`` (plain arrays in the loop, as
+    :func:`_update_frictionless`)."""
     ng = NG
     n = h.shape[0] - 2 * ng
-    lam = dt / geo.dx
+    lam = dt / dx
     dt_f = a1 * dt
-    h_min = sch.h_min
     neg_tol = -1e-9 * h_min
-    kf, bad, u_wall = w.kf, w.bad, geo.u_wall
+    law, n_manning = fr.law, fr.manning_n
     code = OK
     j0, j1 = occupied_range(h, h0, ng, n)
-    _zero_outside(j0, j1, a0, h_out, q_out, kf, fr, sch)
+    _zero_outside(j0, j1, a0, h_out, q_out, kf, law, n_manning, g, h_min)
     for j in range(j0, j1):
-        he, qe = _euler_cell(h, q, j, lam, dt, Hh, Hq, geo, neg_tol)
+        # the flux difference, gravity g sinζ h and the hoop pressure source (Eqs. 66–71)
+        he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
+        qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r_c[j]
+              + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
+        if he < 0.0 and he > neg_tol:
+            he = 0.0  # round-off at a drying front
         hn = a0 * h0[j] + a1 * he
         qn = a0 * q0[j] + a1 * qe
         u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
-        normal = geo.gc_c[j] + geo.kappa_c[j] * u_star * u_star
+        normal = gc_c[j] + kappa_c[j] * u_star * u_star
         k = 0.0
-        if fr.law == MANNING:
+        if law == MANNING:
             if a0 == 0.0:  # first stage: Manning's k from the predictor thickness, kept
-                kf[j] = manning_coefficient(hn, sch.gravity, fr.manning_n, h_min)
+                kf[j] = manning_coefficient(hn, g, n_manning, h_min)  # for the second stage
             k = kf[j]
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
         u = _friction(fr, u_star - u_wall[j], hn, dt_f, normal, h_min, k) + u_wall[j]
         qn = hn * u
         h_out[j] = hn
         q_out[j] = qn
-        code = _check_cell(code, j, he, hn, qn, neg_tol, h_out, bad)
+        if code == OK:
+            if he < neg_tol:  # a stage value below round-off: positivity lost
+                code = NEGATIVE_THICKNESS
+                bad[BAD_CELL] = j - ng
+                h_out[j] = he
+            elif not hn >= 0.0:
+                code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
+                bad[BAD_CELL] = j - ng
+            elif qn != qn or abs(qn) == math.inf:
+                code = NAN_MOMENTUM
+                bad[BAD_CELL] = j - ng
     return code
 
 
@@ -418,10 +428,16 @@ def advance(s, w, geo, fr, sch, gauges, t, t_end, max_steps, g_next):
                                     shore, drain, Hd, Hqd)
         if code != OK:
             break
-        h_new, q_new = (w.h1, w.q1) if out == 1 else (w.h2, w.q2)
-        for j in range(ng, ng + n):
-            h[j] = h_new[j]
-            q[j] = q_new[j]
+        if out == 1:
+            h1, q1 = w.h1, w.q1
+            for j in range(ng, ng + n):
+                h[j] = h1[j]
+                q[j] = q1[j]
+        else:
+            h2, q2 = w.h2, w.q2
+            for j in range(ng, ng + n):
+                h[j] = h2[j]
+                q[j] = q2[j]
         t_new = t + dt if dt < t_end - t else t_end
         steps += 1
         g_next = _gauges_after_step(s, geo, sch, gauges, t, t_new, g_next)
