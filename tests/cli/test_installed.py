@@ -92,8 +92,10 @@ def installed(tmp_path_factory):
     # this environment's dependencies, after the venv's own site-packages
     deps = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
     (site / "_graflow_test_dependencies.pth").write_text("\n".join(sorted(deps)) + "\n")
+    # --ignore-installed: the graflow of this environment (a non-editable install, as in CI)
+    # is on the .pth path and would count as already installed
     res = _run([sys.executable, "-m", "pip", "--python", python, "install", "--no-deps",
-                "--no-index", "-q", wheel], cwd=root)
+                "--no-index", "--ignore-installed", "-q", wheel], cwd=root)
     assert res.returncode == 0, res.stdout + res.stderr
     _seed_numba_cache(site)
 
