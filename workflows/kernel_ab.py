@@ -41,16 +41,23 @@ for _ in range(reps):
     t0 = time.thread_time()
     t, k, code = st.advance(0.0, 10.0, steps)
     best = min(best, (time.thread_time() - t0) / (k * st.stages * n) * 1e9)
-print(json.dumps({"ns_per_cell_update": best, "load": open("/proc/loadavg").read().split()[0]}))
+import graflow
+print(json.dumps({"ns_per_cell_update": best, "load": open("/proc/loadavg").read().split()[0],
+                  "graflow": graflow.__file__}))
 """
 
 
 def measure(tree: Path, case: str, n: int, steps: int, repeat: int) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
+    # cwd=tree: ``python -c`` puts the working directory before PYTHONPATH on sys.path, so
+    # run from another checkout it would import that checkout's graflow for every tree
     out = subprocess.run([sys.executable, "-c", PROBE, case, str(n), str(steps), str(repeat),
-                          str(tree / "workflows")], env=env, capture_output=True, text=True,
-                         check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+                          str(tree / "workflows")], env=env, cwd=tree, capture_output=True,
+                         text=True, check=True)
+    m = json.loads(out.stdout.strip().splitlines()[-1])
+    if not Path(m["graflow"]).resolve().is_relative_to(tree):
+        raise SystemExit(f"measured {m['graflow']}, not the tree {tree}")
+    return m
 
 
 def main() -> None:

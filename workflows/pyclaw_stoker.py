@@ -58,6 +58,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from cpu_monitor import busy_s, clean
 
 ROOT = Path(__file__).resolve().parents[1]
 T_END, G, TARGET_L1 = 0.15, 9.81, 6.1e-5
@@ -224,15 +225,7 @@ def finish(row: dict, hr: float, stages: int) -> dict:
     return row
 
 
-_CLK = os.sysconf("SC_CLK_TCK")
-
-
-def _busy_s() -> float:
-    """CPU seconds all processes have used (/proc/stat: user, nice, system, irq, softirq,
-    steal)."""
-    with open("/proc/stat") as fh:
-        v = [int(x) for x in fh.readline().split()[1:9]]
-    return (v[0] + v[1] + v[2] + v[5] + v[6] + v[7]) / _CLK
+_busy_s = busy_s
 
 
 def timed(job, n: int) -> dict:
@@ -250,7 +243,7 @@ def timed(job, n: int) -> dict:
 def is_clean(row: dict) -> bool:
     """Other processes used less than 5 % of a core during the run (+ 2 jiffies of
     /proc/stat resolution)."""
-    return row["foreign_cpu_s"] < 0.05 * row["wall"] + 2.0 / _CLK
+    return clean(row["foreign_cpu_s"], row["wall"])
 
 
 def measure(pyclaw: PyClaw, hr: float, sizes, repeat: int, max_rounds: int) -> dict:

@@ -35,6 +35,7 @@ POSITIVITY_CFL = 0.5  # Kurganov & Petrova (2007): a forward-Euler stage keeps h
 # the second-stage speed check ignores rises of the face speed below 0.1 %: at Cr = 1/2 a
 # round-off rise (median 6e-7 relative) redid 40 % of the steps of a dam break
 SPEED_TOL = 1.0 + 1e-3
+ONE = np.uint64(1)  # the step of the unsigned cell indices of the update loops
 STAGES = {"forward_euler": 1, "ssp_rk2": 2, "ssp_rk3": 3}  # numerics.time_integrator
 
 
@@ -60,15 +61,17 @@ def _friction(fr, u_star, h, dt, normal, h_min, k):
 def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r_c, hoop,
                          h_min, h_out, q_out, bad):
     """:func:`update` without friction (no velocity division: a separate loop, so that
-    LLVM vectorises both; branching on the law inside one loop measured slower, Coulomb
-    74 → 48 M cell-updates/s). The loop takes plain arrays: fields read from a record or
-    helpers inlined inside it measured 30 % slower (59 → 44 M cell-updates/s)."""
+    LLVM vectorises both). The loop takes plain arrays, indexes from a constant start
+    (``j = ng + i``: numba then emits no negative-index fix-up and the loop vectorises) and
+    only counts failing cells; :func:`_first_failure` finds the first one
+    (``docs/contributing.md``, "Loops that vectorise")."""
     ng = NG
     n = h.shape[0] - 2 * ng
     lam = dt / dx
     neg_tol = -1e-9 * h_min
-    code = OK
-    for j in range(ng, ng + n):
+    n_bad = 0
+    for i in range(n):
+        j = ng + i
         # the flux difference, gravity g sinζ h and the hoop pressure source (Eqs. 69–71)
         he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
         qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r_c[j]
@@ -81,18 +84,36 @@ def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, 
             qn = 0.0  # no momentum without mass (what the friction step gives)
         h_out[j] = hn
         q_out[j] = qn
-        if code == OK:
-            if he < neg_tol:  # a stage value below round-off: positivity lost
-                code = NEGATIVE_THICKNESS
-                bad[BAD_CELL] = j - ng
-                h_out[j] = he
-            elif not hn >= 0.0:
-                code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
-                bad[BAD_CELL] = j - ng
-            elif qn != qn or abs(qn) == math.inf:
-                code = NAN_MOMENTUM
-                bad[BAD_CELL] = j - ng
-    return code
+        if (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf):
+            n_bad += 1
+    if n_bad == 0:
+        return OK
+    return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
+
+
+@njit(cache=True, error_model="numpy")
+def _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad):
+    """The failure code of the first failing interior cell of a stage update (the cells a
+    loop did not visit are empty, and valid), written
+    into ``bad[BAD_CELL]``; a stage thickness below round-off is kept in ``h_out`` there
+    (the same stage value, recomputed)."""
+    ng = NG
+    n = h.shape[0] - 2 * ng
+    for i in range(n):
+        j = ng + i
+        he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
+        hn, qn = h_out[j], q_out[j]
+        if he < neg_tol:  # a stage value below round-off: positivity lost
+            bad[BAD_CELL] = i
+            h_out[j] = he
+            return NEGATIVE_THICKNESS
+        if not hn >= 0.0:
+            bad[BAD_CELL] = i
+            return NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
+        if qn != qn or abs(qn) == math.inf:
+            bad[BAD_CELL] = i
+            return NAN_MOMENTUM
+    return OK
 
 
 @njit(cache=True, error_model="numpy")
@@ -130,11 +151,10 @@ def occupied_range(h, h0, ng, n):
 
 
 @njit(cache=True, error_model="numpy")
-def _zero_outside(j0, j1, a0, h_out, q_out, kf, law, n_manning, g, h_min):
+def _zero_outside(j0, j1, h_out, q_out):
     """The interior cells outside [j0, j1) (farther than one cell from any thickness of h
-    or h0): no flux reaches them, their result is zero and, in the first stage, Manning's k
-    that of h_min, exactly what the cell loop gives them (a dry bed ahead of a front is not
-    visited)."""
+    or h0): no flux reaches them and their result is zero, exactly what the cell loop gives
+    them (a dry bed ahead of a front is not visited)."""
     ng = NG
     n = h_out.shape[0] - 2 * ng
     for j in range(ng, j0):
@@ -143,10 +163,19 @@ def _zero_outside(j0, j1, a0, h_out, q_out, kf, law, n_manning, g, h_min):
     for j in range(j1, ng + n):
         h_out[j] = 0.0
         q_out[j] = 0.0
-    if law == MANNING and a0 == 0.0:
-        k_dry = manning_coefficient(0.0, g, n_manning, h_min)
-        kf[ng:j0] = k_dry
-        kf[j1:ng + n] = k_dry
+
+
+@njit(cache=True, error_model="numpy")
+def _dry_manning_outside(j0, j1, kf, n_manning, g, h_min):
+    """Manning's k of h_min in the interior cells outside [j0, j1), what the first stage's
+    cell loop would give their empty cells."""
+    ng = NG
+    n = kf.shape[0] - 2 * ng
+    k_dry = manning_coefficient(0.0, g, n_manning, h_min)
+    for j in range(ng, j0):
+        kf[j] = k_dry
+    for j in range(j1, ng + n):
+        kf[j] = k_dry
 
 
 @njit(cache=True, error_model="numpy")
@@ -176,29 +205,78 @@ def update(h, q, h0, q0, a0, a1, dt, h_out, q_out, w, geo, fr, sch, drain, Hd, H
     if fr.law == NO_FRICTION:
         return _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e,
                                     inv_r_c, hoop, h_min, h_out, q_out, w.bad)
+    if fr.law == MANNING:
+        return _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r_c,
+                               hoop, u_wall, h_min, sch.gravity, fr.manning_n, h_out, q_out,
+                               w.kf, w.bad)
     return _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                            inv_r_c, hoop, u_wall, h_min, sch.gravity, fr, h_out, q_out, w.kf,
-                            w.bad)
+                            inv_r_c, hoop, u_wall, h_min, fr, h_out, q_out, w.bad)
 
 
 @njit(cache=True, error_model="numpy")
-def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
-                     hoop, u_wall, h_min, g, fr, h_out, q_out, kf, bad):
-    """:func:`update` with the friction step of the law ``fr`` (plain arrays in the loop, as
-    :func:`_update_frictionless`)."""
+def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r_c, hoop,
+                    u_wall, h_min, g, n_manning, h_out, q_out, kf, bad):
+    """:func:`update` with Manning's friction (Eq. 71): a loop of its own, without the
+    branches of the other laws, indexed with unsigned integers from the occupied range's
+    start (numba emits no negative-index fix-up for them, and the loop vectorises) and
+    counting failures as :func:`_update_frictionless`. Manning's k is computed in the first
+    stage (a0 = 0) from the predictor thickness and kept in ``kf`` for the second."""
     ng = NG
     n = h.shape[0] - 2 * ng
     lam = dt / dx
     dt_f = a1 * dt
     neg_tol = -1e-9 * h_min
-    law, n_manning = fr.law, fr.manning_n
-    code = OK
+    first = a0 == 0.0
     j0, j1 = occupied_range(h, h0, ng, n)
-    _zero_outside(j0, j1, a0, h_out, q_out, kf, law, n_manning, g, h_min)
-    for j in range(j0, j1):
+    _zero_outside(j0, j1, h_out, q_out)
+    if first:
+        _dry_manning_outside(j0, j1, kf, n_manning, g, h_min)
+    start = np.uint64(j0)
+    n_bad = 0
+    for i in range(j1 - j0):
+        j = start + np.uint64(i)
         # the flux difference, gravity g sinζ h and the hoop pressure source (Eqs. 66–71)
-        he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
-        qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r_c[j]
+        he = h[j] - lam * (r_e[j + ONE] * Hh[j] - r_e[j] * Hh[j - ONE]) * inv_r_c[j]
+        qe = (q[j] - lam * (r_e[j + ONE] * Hq[j] - r_e[j] * Hq[j - ONE]) * inv_r_c[j]
+              + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
+        if he < 0.0 and he > neg_tol:
+            he = 0.0  # round-off at a drying front
+        hn = a0 * h0[j] + a1 * he
+        qn = a0 * q0[j] + a1 * qe
+        u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
+        if first:
+            kf[j] = manning_coefficient(hn, g, n_manning, h_min)
+        # basal friction acts on the velocity relative to the bed (a moving drum wall)
+        u = manning_velocity(u_star - u_wall[j], dt_f, kf[j]) + u_wall[j]
+        qn = hn * u
+        h_out[j] = hn
+        q_out[j] = qn
+        if (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf):
+            n_bad += 1
+    if n_bad == 0:
+        return OK
+    return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
+
+
+@njit(cache=True, error_model="numpy")
+def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
+                     hoop, u_wall, h_min, fr, h_out, q_out, bad):
+    """:func:`update` with the friction step of the law ``fr`` (Coulomb, μ(I); plain arrays,
+    unsigned indices and counted failures, as :func:`_update_manning`)."""
+    ng = NG
+    n = h.shape[0] - 2 * ng
+    lam = dt / dx
+    dt_f = a1 * dt
+    neg_tol = -1e-9 * h_min
+    j0, j1 = occupied_range(h, h0, ng, n)
+    _zero_outside(j0, j1, h_out, q_out)
+    start = np.uint64(j0)
+    n_bad = 0
+    for i in range(j1 - j0):
+        j = start + np.uint64(i)
+        # the flux difference, gravity g sinζ h and the hoop pressure source (Eqs. 66–71)
+        he = h[j] - lam * (r_e[j + ONE] * Hh[j] - r_e[j] * Hh[j - ONE]) * inv_r_c[j]
+        qe = (q[j] - lam * (r_e[j + ONE] * Hq[j] - r_e[j] * Hq[j - ONE]) * inv_r_c[j]
               + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
         if he < 0.0 and he > neg_tol:
             he = 0.0  # round-off at a drying front
@@ -206,28 +284,16 @@ def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, 
         qn = a0 * q0[j] + a1 * qe
         u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
         normal = gc_c[j] + kappa_c[j] * u_star * u_star
-        k = 0.0
-        if law == MANNING:
-            if a0 == 0.0:  # first stage: Manning's k from the predictor thickness, kept
-                kf[j] = manning_coefficient(hn, g, n_manning, h_min)  # for the second stage
-            k = kf[j]
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
-        u = _friction(fr, u_star - u_wall[j], hn, dt_f, normal, h_min, k) + u_wall[j]
+        u = _friction(fr, u_star - u_wall[j], hn, dt_f, normal, h_min, 0.0) + u_wall[j]
         qn = hn * u
         h_out[j] = hn
         q_out[j] = qn
-        if code == OK:
-            if he < neg_tol:  # a stage value below round-off: positivity lost
-                code = NEGATIVE_THICKNESS
-                bad[BAD_CELL] = j - ng
-                h_out[j] = he
-            elif not hn >= 0.0:
-                code = NEGATIVE_THICKNESS if hn < 0.0 else NAN_THICKNESS
-                bad[BAD_CELL] = j - ng
-            elif qn != qn or abs(qn) == math.inf:
-                code = NAN_MOMENTUM
-                bad[BAD_CELL] = j - ng
-    return code
+        if (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf):
+            n_bad += 1
+    if n_bad == 0:
+        return OK
+    return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
 
 
 @njit(cache=True, error_model="numpy")
@@ -430,14 +496,14 @@ def advance(s, w, geo, fr, sch, gauges, t, t_end, max_steps, g_next):
             break
         if out == 1:
             h1, q1 = w.h1, w.q1
-            for j in range(ng, ng + n):
-                h[j] = h1[j]
-                q[j] = q1[j]
+            for i in range(n):  # from a constant start (vectorises)
+                h[ng + i] = h1[ng + i]
+                q[ng + i] = q1[ng + i]
         else:
             h2, q2 = w.h2, w.q2
-            for j in range(ng, ng + n):
-                h[j] = h2[j]
-                q[j] = q2[j]
+            for i in range(n):  # from a constant start (vectorises)
+                h[ng + i] = h2[ng + i]
+                q[ng + i] = q2[ng + i]
         t_new = t + dt if dt < t_end - t else t_end
         steps += 1
         g_next = _gauges_after_step(s, geo, sch, gauges, t, t_new, g_next)
