@@ -1,7 +1,7 @@
 """Benchmark: the single-medium kernel alone, two (or more) source trees interleaved.
 
 Times ``solver._LayerStepper.advance`` (the numba kernel, no scene binding, no output
-encoding) of a benchmark case of ``workflows/benchmark_paths.py`` for ``--steps`` steps,
+encoding; ``two_phase.TwoPhaseStepper.advance`` for a ``two_phase_*`` case) of a benchmark case of ``workflows/benchmark_paths.py`` for ``--steps`` steps,
 best of ``--repeat`` from the same start, as thread CPU time per cell-update, each
 measurement in a fresh process with ``PYTHONPATH`` set to its tree (numba caches beside
 each tree's sources; run once first to fill them), the trees alternating ``--rounds``
@@ -32,7 +32,11 @@ import graflow.solver as S
 from graflow.grid import Grid1D
 case, n, steps, reps = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 scene = bp.scene_for(case, n, 10.0)
-st = S._LayerStepper(scene, S.select_path(scene), Grid1D.from_scene(scene))
+if case.startswith("two_phase"):
+    from graflow.two_phase import TwoPhaseStepper
+    st = TwoPhaseStepper(scene)
+else:
+    st = S._LayerStepper(scene, S.select_path(scene), Grid1D.from_scene(scene))
 st.advance(0.0, 10.0, 5)
 s0 = st.state().copy()
 best = float("inf")

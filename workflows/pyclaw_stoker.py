@@ -58,7 +58,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from cpu_monitor import busy_s, clean
+from cpu_monitor import busy_s, clean as clean_run
 
 ROOT = Path(__file__).resolve().parents[1]
 T_END, G, TARGET_L1 = 0.15, 9.81, 6.1e-5
@@ -243,7 +243,7 @@ def timed(job, n: int) -> dict:
 def is_clean(row: dict) -> bool:
     """Other processes used less than 5 % of a core during the run (+ 2 jiffies of
     /proc/stat resolution)."""
-    return clean(row["foreign_cpu_s"], row["wall"])
+    return clean_run(row["foreign_cpu_s"], row["wall"])
 
 
 def measure(pyclaw: PyClaw, hr: float, sizes, repeat: int, max_rounds: int) -> dict:
@@ -375,10 +375,14 @@ def main() -> None:
         "PYCLAW_PYTHON", "/work/pyclaw-venv/bin/python"))
     parser.add_argument("--out", type=Path,
                         default=ROOT / "workflows" / "results" / "pyclaw_stoker.json")
+    parser.add_argument("--graflow-settings", nargs="+", choices=list(GRAFLOW),
+                        help="time only these graflow settings (default: all)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
         return pyclaw_worker()
+    for name in set(GRAFLOW) - set(args.graflow_settings or GRAFLOW):
+        del GRAFLOW[name]
     prov, load0, t0 = provenance(), os.getloadavg(), time.time()
     for cr, th, flux in GRAFLOW.values():
         run_graflow(100, 0.1, cr, th, flux)  # numba compilation
