@@ -57,6 +57,27 @@ def _friction(fr, u_star, h, dt, normal, h_min, k):
     return math.nan
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _stage_cell(h, q, h0, q0, j, jm, jp, a0, a1, lam, dt, Hh, Hq, gs_c, gc_c, r_e, inv_r_c,
+                hoop, neg_tol):
+    """The stage values of cell j (its neighbours jm = j − 1, jp = j + 1, of the loop's index
+    type): the forward-Euler value he of h (the flux difference; a round-off below zero
+    becomes 0) and the Heun combinations hn, qn of h and q, with the gravity g sinζ h and
+    hoop pressure sources in q (Eqs. 66–71), before any friction."""
+    he = h[j] - lam * (r_e[jp] * Hh[j] - r_e[j] * Hh[jm]) * inv_r_c[j]
+    qe = (q[j] - lam * (r_e[jp] * Hq[j] - r_e[j] * Hq[jm]) * inv_r_c[j]
+          + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
+    if he < 0.0 and he > neg_tol:
+        he = 0.0  # round-off at a drying front
+    return he, a0 * h0[j] + a1 * he, a0 * q0[j] + a1 * qe
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _failed(he, hn, qn, neg_tol):
+    """Whether a cell fails the stage checks (:func:`_first_failure` names the first)."""
+    return (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf)
+
+
 @njit(cache=True, error_model="numpy")
 def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r_c, hoop,
                          h_min, h_out, q_out, bad):
@@ -72,19 +93,13 @@ def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, 
     n_bad = 0
     for i in range(n):
         j = ng + i
-        # the flux difference, gravity g sinζ h and the hoop pressure source (Eqs. 69–71)
-        he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
-        qe = (q[j] - lam * (r_e[j + 1] * Hq[j] - r_e[j] * Hq[j - 1]) * inv_r_c[j]
-              + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
-        if he < 0.0 and he > neg_tol:
-            he = 0.0  # round-off at a drying front
-        hn = a0 * h0[j] + a1 * he
-        qn = a0 * q0[j] + a1 * qe
+        he, hn, qn = _stage_cell(h, q, h0, q0, j, j - 1, j + 1, a0, a1, lam, dt, Hh, Hq,
+                                 gs_c, gc_c, r_e, inv_r_c, hoop, neg_tol)
         if not hn > 0.0:
             qn = 0.0  # no momentum without mass (what the friction step gives)
         h_out[j] = hn
         q_out[j] = qn
-        if (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf):
+        if _failed(he, hn, qn, neg_tol):
             n_bad += 1
     if n_bad == 0:
         return OK
@@ -235,14 +250,8 @@ def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r
     n_bad = 0
     for i in range(j1 - j0):
         j = start + np.uint64(i)
-        # the flux difference, gravity g sinζ h and the hoop pressure source (Eqs. 66–71)
-        he = h[j] - lam * (r_e[j + ONE] * Hh[j] - r_e[j] * Hh[j - ONE]) * inv_r_c[j]
-        qe = (q[j] - lam * (r_e[j + ONE] * Hq[j] - r_e[j] * Hq[j - ONE]) * inv_r_c[j]
-              + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
-        if he < 0.0 and he > neg_tol:
-            he = 0.0  # round-off at a drying front
-        hn = a0 * h0[j] + a1 * he
-        qn = a0 * q0[j] + a1 * qe
+        he, hn, qn = _stage_cell(h, q, h0, q0, j, j - ONE, j + ONE, a0, a1, lam, dt, Hh, Hq,
+                                 gs_c, gc_c, r_e, inv_r_c, hoop, neg_tol)
         u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
         if first:
             kf[j] = manning_coefficient(hn, g, n_manning, h_min)
@@ -251,7 +260,7 @@ def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r
         qn = hn * u
         h_out[j] = hn
         q_out[j] = qn
-        if (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf):
+        if _failed(he, hn, qn, neg_tol):
             n_bad += 1
     if n_bad == 0:
         return OK
@@ -274,14 +283,8 @@ def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, 
     n_bad = 0
     for i in range(j1 - j0):
         j = start + np.uint64(i)
-        # the flux difference, gravity g sinζ h and the hoop pressure source (Eqs. 66–71)
-        he = h[j] - lam * (r_e[j + ONE] * Hh[j] - r_e[j] * Hh[j - ONE]) * inv_r_c[j]
-        qe = (q[j] - lam * (r_e[j + ONE] * Hq[j] - r_e[j] * Hq[j - ONE]) * inv_r_c[j]
-              + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
-        if he < 0.0 and he > neg_tol:
-            he = 0.0  # round-off at a drying front
-        hn = a0 * h0[j] + a1 * he
-        qn = a0 * q0[j] + a1 * qe
+        he, hn, qn = _stage_cell(h, q, h0, q0, j, j - ONE, j + ONE, a0, a1, lam, dt, Hh, Hq,
+                                 gs_c, gc_c, r_e, inv_r_c, hoop, neg_tol)
         u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
         normal = gc_c[j] + kappa_c[j] * u_star * u_star
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
@@ -289,7 +292,7 @@ def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, 
         qn = hn * u
         h_out[j] = hn
         q_out[j] = qn
-        if (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf):
+        if _failed(he, hn, qn, neg_tol):
             n_bad += 1
     if n_bad == 0:
         return OK
