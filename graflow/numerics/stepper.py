@@ -73,13 +73,9 @@ def _stage_cell(h, q, h0, q0, j, jm, jp, a0, a1, lam, dt, Hh, Hq, gs_c, gc_c, r_
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _store(h_out, q_out, j, he, hn, qn, neg_tol):
-    """Write cell j's result; 1 where it fails the stage checks (a stage value below
-    round-off, a negative or NaN thickness, a non-finite momentum), else 0: the loops count
-    them and :func:`_first_failure` names the first."""
-    h_out[j] = hn
-    q_out[j] = qn
-    return 1 if (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf) else 0
+def _failed(he, hn, qn, neg_tol):
+    """Whether a cell fails the stage checks (:func:`_first_failure` names the first)."""
+    return (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf)
 
 
 @njit(cache=True, error_model="numpy")
@@ -101,7 +97,10 @@ def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, 
                                  gs_c, gc_c, r_e, inv_r_c, hoop, neg_tol)
         if not hn > 0.0:
             qn = 0.0  # no momentum without mass (what the friction step gives)
-        n_bad += _store(h_out, q_out, j, he, hn, qn, neg_tol)
+        h_out[j] = hn
+        q_out[j] = qn
+        if _failed(he, hn, qn, neg_tol):
+            n_bad += 1
     if n_bad == 0:
         return OK
     return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
@@ -259,7 +258,10 @@ def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
         u = manning_velocity(u_star - u_wall[j], dt_f, kf[j]) + u_wall[j]
         qn = hn * u
-        n_bad += _store(h_out, q_out, j, he, hn, qn, neg_tol)
+        h_out[j] = hn
+        q_out[j] = qn
+        if _failed(he, hn, qn, neg_tol):
+            n_bad += 1
     if n_bad == 0:
         return OK
     return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
@@ -288,7 +290,10 @@ def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, 
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
         u = _friction(fr, u_star - u_wall[j], hn, dt_f, normal, h_min, 0.0) + u_wall[j]
         qn = hn * u
-        n_bad += _store(h_out, q_out, j, he, hn, qn, neg_tol)
+        h_out[j] = hn
+        q_out[j] = qn
+        if _failed(he, hn, qn, neg_tol):
+            n_bad += 1
     if n_bad == 0:
         return OK
     return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
