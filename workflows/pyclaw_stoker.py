@@ -225,18 +225,15 @@ def finish(row: dict, hr: float, stages: int) -> dict:
     return row
 
 
-_busy_s = busy_s
-
-
 def timed(job, n: int) -> dict:
     """One run of ``job(n)`` with the CPU time other processes used meanwhile: the machine's
     busy time minus this process's and the PyClaw worker's own (the row's ``cpu``)."""
-    b0, c0 = _busy_s(), time.process_time()
+    b0, c0 = busy_s(), time.process_time()
     row = job(n)
     own = time.process_time() - c0
     if "worker_cpu" in row:  # the PyClaw worker's process time, measured inside it
         own += row.pop("worker_cpu")
-    row["foreign_cpu_s"] = max(0.0, _busy_s() - b0 - own)
+    row["foreign_cpu_s"] = max(0.0, busy_s() - b0 - own)
     return row
 
 

@@ -40,13 +40,12 @@ STAGES = {"forward_euler": 1, "ssp_rk2": 2, "ssp_rk3": 3}  # numerics.time_integ
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _friction(fr, u_star, h, dt, normal, h_min, k):
+def _friction(fr, u_star, h, dt, normal, h_min):
     """The basal friction step of law ``fr.law`` over dt on the velocity u* relative to the
-    bed (Manning Eq. 71 with its k; Coulomb Eqs. 68, 106–107; μ(I) Eqs. 81–83, 106–107);
-    NaN for a code the registry does not hold (graflow.physics.laws binds only those)."""
+    bed in :func:`_update_friction` (Coulomb Eqs. 68, 106–107; μ(I) Eqs. 81–83, 106–107);
+    NaN for any other code (Manning has its own loop, :func:`_update_manning`; the registry,
+    graflow.physics.laws, binds only registered codes)."""
     law = fr.law
-    if law == MANNING:
-        return manning_velocity(u_star, dt, k)
     if law == COULOMB:
         return coulomb_velocity(u_star, dt, normal, fr.tan_delta)
     if law == MU_I:
@@ -288,7 +287,7 @@ def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, 
         u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
         normal = gc_c[j] + kappa_c[j] * u_star * u_star
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
-        u = _friction(fr, u_star - u_wall[j], hn, dt_f, normal, h_min, 0.0) + u_wall[j]
+        u = _friction(fr, u_star - u_wall[j], hn, dt_f, normal, h_min) + u_wall[j]
         qn = hn * u
         h_out[j] = hn
         q_out[j] = qn

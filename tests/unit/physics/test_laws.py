@@ -134,6 +134,6 @@ def test_an_unknown_code_gives_nan_in_the_kernels_never_another_law():
     from graflow.numerics.records import LayerFriction
 
     unknown = LayerFriction(99, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    assert math.isnan(stepper._friction(unknown, 1.0, 0.1, 1e-3, 9.81, 1e-6, 0.0))
+    assert math.isnan(stepper._friction(unknown, 1.0, 0.1, 1e-3, 9.81, 1e-6))
     # the registered codes still act
     assert _grain_friction(laws.COULOMB, 1.0, 0.1, 1e-3, 9.81, p, 1.0) == 1.0  # tanδ = 0
