@@ -10,7 +10,7 @@ at rest. The wall face itself carries no mass whatever the ghosts hold
 (:func:`graflow.numerics.single_layer.fluxes`).
 """
 
-from numba import njit
+from graflow.jit import borrowing_kernel
 
 WALL, OUTFLOW, PERIODIC = 0, 1, 2
 # ghost cells at each end: a compile-time constant of the single-layer kernels, so that LLVM
@@ -20,7 +20,7 @@ NG = 2
 BOUNDARY_CODES = {"wall": WALL, "outflow": OUTFLOW, "periodic": PERIODIC}
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def fill_ghosts(h, q, left, right, off_left, off_right):
     """Fill the ``NG`` ghost cells at both ends of ``h`` and ``q`` in place.
 

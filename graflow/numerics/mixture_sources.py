@@ -22,6 +22,7 @@ import math
 
 from numba import njit
 
+from graflow.jit import borrowing_kernel
 from graflow.numerics.rows import HF, HG, HS, HW, QF, QG, QS, QW
 from graflow.physics.laws import COULOMB, MU_I, MU_IV  # noqa: F401
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
@@ -40,7 +41,7 @@ def _vel(h, q):
     return q / h if h > 0.0 else 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def mix_pure_layers(e, phi_g):
     """Fluid of the pure-fluid layer fills the pores (1 − φ^g) h^g of the pure-grain layer in
     the same cell; the saturated part joins the mixture, each phase with its own momentum;
@@ -64,7 +65,7 @@ def mix_pure_layers(e, phi_g):
     e[QW] += df * uf
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def settle_dilute_mixture(e, phi_settle, phi_g):
     """A mixture with φ^s below φ_settle has no grain skeleton: its grains join the grain
     layer and its fluid the fluid layer, each with its momentum; :func:`mix_pure_layers`
@@ -84,7 +85,7 @@ def settle_dilute_mixture(e, phi_settle, phi_g):
     e[QW] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def mass_transfer(e, s_rate, dt, phi_g, phi_max):
     """Apply S = h^m γ̇ tanψ − ∂x(h^m φ^f (ū^s − ū^f)) [m s-1] over dt (Eqs. 75, 78).
 
@@ -141,7 +142,7 @@ def mass_transfer(e, s_rate, dt, phi_g, phi_max):
     return moved
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def move_to_fraction(e, phi1, phi_g):
     """Bring the mixture of cell state ``e`` to φ^s = ``phi1`` by the transfers of Eqs. 75, 78,
     in the paper's order: towards a looser mixture (dilation, S > 0) fluid of an upper fluid
@@ -204,7 +205,7 @@ def _extra_load(e, gc, kappa, p):
                          + p.phi_g * hg * (gc + kappa * ug * ug))
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def bed_pressure(e, gc, kappa, u_wall, p):
     """(p_c, tanψ, p_e, p_extra) of the cell state ``e`` (graflow.physics.dilatancy.
     contact_pressure on the shear thickness, with the extra load of :func:`_extra_load`);
@@ -238,7 +239,7 @@ def buoyant_weight(e, gc, p):
     return max((p.rho_s - p.rho_f) * e[HS] * gc, 0.0) if e[HS] > 0.0 else 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def cap_packing(e, p):
     """A mixture (thicker than h_min) denser than φ_max gives its excess grains to the grain
     layer (or takes fluid of an upper fluid layer first, :func:`move_to_fraction`): φ^s ≤
@@ -248,7 +249,7 @@ def cap_packing(e, p):
         move_to_fraction(e, p.phi_max, p.phi_g)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def dilatancy_relaxation(e, dt, gc, kappa, u_wall, p):
     """The dilatancy transfer of one cell over dt as a stiff source (Eqs. 72–78), after the
     friction step so that the shear rate is that of the new velocity:
@@ -511,7 +512,7 @@ def friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_flui
     e[QW] = hw * uw
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     """Inter-layer and basal friction of one cell and the Darcy drag of its mixture (implicit
     in the velocities, stopping rule; drag and the mixture grains' basal friction are one

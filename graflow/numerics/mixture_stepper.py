@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
+from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG
 from graflow.numerics.multilayer import (N_FX, NPAIR, ZEROED, fill_ghosts_stack, fluxes_stack,
                                         reconstruct_stack)
@@ -79,7 +80,7 @@ def _finite_and_non_negative(V, j):
     return total - total == 0.0 and thinnest >= 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _held_span_stack(U):
     """(first, last) index (ghosts included) where any pair of U holds a thickness
     (:func:`graflow.numerics.stepper.held_span` of each pair, joined)."""
@@ -91,7 +92,7 @@ def _held_span_stack(U):
     return first, last
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _occupied_range(U, U0, ng, n):
     """The interior cells [j0, j1) within one cell of a cell (ghosts included) where U or U0
     holds a thickness (as :func:`graflow.numerics.stepper.occupied_range`); (ng, ng) where
@@ -135,7 +136,7 @@ def _finish_batch_entry(Uout, e, j, kf, row, k, us_rel, phi0, phi1, dt, gc_c, ka
         Uout[r, j] = e[r]
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
     """The basal friction of the ``count`` cells of mode COUPLED stored in the rows C_* of
     ``kf`` (their state before it in ``Uout``), solved together
@@ -168,7 +169,7 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
                             kf[C_PHI1, k], dt, gc_c, kappa_c, geo, manning, p)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _fixed_load_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
     """The μ(Iv) basal friction at the fixed load (Eq. 86) of the ``count`` cells stored in
     the rows B_* of ``kf`` (their state before it in ``Uout``), solved together
@@ -306,7 +307,7 @@ def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, cou
     return batch, coupled
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _check_results(Uout, j0, j1, code, neg_value, neg_tol, bad):
     """The checks, cell by cell in order: the first failure counts (a negative Euler-stage
     thickness found by the cell loop, or a non-finite or negative result before it; a
@@ -355,7 +356,7 @@ def _zero_outside(Uout, kf, j0, j1):
     kf[KF_MIX, j1:ng + n] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def update_stack(U, U0, a0, a1, dt, Uout, w, bed, sch, p):
     """One stage U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells, with the
     fluxes in ``w.H``, ``w.R`` and the edges in ``w.UL``, ``w.UR`` (L: flux difference,
@@ -428,7 +429,7 @@ def update_stack(U, U0, a0, a1, dt, Uout, w, bed, sch, p):
     return _check_results(Uout, j0, j1, code, neg_value, neg_tol, bad)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _sample(U, idx, wgt, out):
     for s in range(idx.shape[0]):
         i = idx[s]
@@ -437,7 +438,7 @@ def _sample(U, idx, wgt, out):
             out[r, s] = (1.0 - w) * U[r, i] + w * U[r, i + 1]
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _stage(U, w, bed, sch, p, wb, var_idx, n_var):
     """Ghosts, reconstruction, fluxes and the face values R of h^m φ^f (ū^s − ū^f) (into
     ``w``) for the state U; returns the largest face speed."""
@@ -462,7 +463,7 @@ def _stage(U, w, bed, sch, p, wb, var_idx, n_var):
     return a
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _first_stage(U, w, bed, sch, p, dt):
     """The first forward-Euler stage into U1, redone with the same fluxes over Δt/2, at most
     max_step_halvings times, while it goes negative (as graflow.numerics.stepper); returns
@@ -476,7 +477,7 @@ def _first_stage(U, w, bed, sch, p, dt):
     return code, dt
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var):
     """The Runge–Kutta stages of one step from U, whose fluxes are in w.H, w.R (as
     :func:`graflow.numerics.stepper._stages`, Eq. 105); returns ``(code, dt, out)``, the
@@ -512,7 +513,7 @@ def _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var):
     return code, dt, 1
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _record_sample(gauges, g_next, s_w):
     """Record the sampling time ``g_next``: (1 − s_w) s0 + s_w s1 of the samples before and
     after the step (s0 itself where s_w = 0, the start); element loops, no array

@@ -35,6 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
+from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG, OUTFLOW, WALL
 from graflow.numerics.reconstruction import desingularised_velocity
 from graflow.numerics.rows import HF, HG, HS, HW
@@ -45,7 +46,7 @@ NPAIR = 4
 GRAIN, FLUID, MIX_S, MIX_F = 0, 1, 2, 3
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def fill_ghosts_stack(U, left, right, off_left, off_right):
     """Ghost cells of every pair (see :func:`graflow.numerics.boundary.fill_ghosts`); at a wall
     each thickness is continued by its share h_k/H of the at-rest offset of the whole stack."""
@@ -76,7 +77,7 @@ def fill_ghosts_stack(U, left, right, off_left, off_right):
                     U[r, g] = U[r, m]
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1, wb, var_idx, n_var, gs_c, gc_e, dx):
     """Minmod-limited left/right edge values of every row (Eq. 104); each pair's edge
     momentum is then clipped so that its edge velocity lies within the velocities of the
@@ -140,7 +141,7 @@ LAYER_OF = (W_G, W_F, W_M, W_M)  # the weight row of each pair
 # LLVM from vectorising (measured 4× slower).
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _face_totals(h0, h1, h2, h3, gc_e, f1, c, hmix):
     """√(g cosζ H) (H: the whole stack) and h^m at one edge of every face."""
     for f in range(NG - 1, f1):
@@ -157,7 +158,7 @@ def layer_weight(h_layer, threshold, inv_threshold):
     return 1.0 if h_layer >= threshold else h_layer * inv_threshold
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _layer_weights(g_m, f_m, s_m, w_m, g_p, f_p, s_p, w_p, h_min, wg, wf, wm, f1):
     """The weights w_L of the grain, fluid and mixture layers at every face from their edge
     thicknesses on either side (− and +)."""
@@ -172,7 +173,7 @@ def _layer_weights(g_m, f_m, s_m, w_m, g_p, f_p, s_p, w_p, h_min, wg, wf, wm, f1
         wm[f] = layer_weight(hmix, threshold, inv)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _pair_speeds(hr, qr, hl, ql, c_m, c_p, w, weighted, h_min, u_m, u_p, ap, am, f1):
     """Edge velocities of one pair (desingularised; 0 where it is absent) and its share of the
     one-sided speeds: a⁺ = max(0, ū + w c over the pairs present), a⁻ = min(0, ū − w c)
@@ -193,7 +194,7 @@ def _pair_speeds(hr, qr, hl, ql, c_m, c_p, w, weighted, h_min, u_m, u_p, ap, am,
         am[f] = min(am[f], lo)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _pair_fluxes(hr, qr, hl, ql, u_m, u_p, hmix_m, hmix_p, mixture, static, gc_e, ap, am, inv,
                  Hh, Hq, f1):
     """Central-upwind flux of one pair through every face (Kurganov, Noelle & Petrova 2001);
@@ -222,7 +223,7 @@ def _pair_fluxes(hr, qr, hl, ql, u_m, u_p, hmix_m, hmix_p, mixture, static, gc_e
         Hq[f] = 0.0 if absent else flux_q
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _face_weights(ap, am, speed, inv, f1):
     """The face speed bound max(a⁺, −a⁻) and 1/(a⁺ − a⁻) (0 where a⁺ − a⁻ ≤ 1e-300)."""
     for f in range(NG - 1, f1):
@@ -231,7 +232,7 @@ def _face_weights(ap, am, speed, inv, f1):
         inv[f] = 1.0 / denom if denom > 1e-300 else 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _relative_flux(hw_m, hw_p, us_m, us_p, uw_m, uw_p, ap, am, inv, HR, f1):
     """(a⁺R⁻ − a⁻R⁺)/(a⁺ − a⁻) with R = h^m φ^f (ū^s − ū^f) at either edge."""
     for f in range(NG - 1, f1):
@@ -240,7 +241,7 @@ def _relative_flux(hw_m, hw_p, us_m, us_p, uw_m, uw_p, ap, am, inv, HR, f1):
         HR[f] = (ap[f] * r_m - am[f] * r_p) * inv[f]
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _clear_outside(H, HR, speed, fx, present, zeroed, fa, fb):
     """Zero fluxes and speeds of the faces outside [fa, fb), and every face of a pair absent
     now whose rows are not zero already (bit p of ``zeroed``)."""
@@ -261,7 +262,7 @@ def _clear_outside(H, HR, speed, fx, present, zeroed, fa, fb):
             H[2 * p + 1, :] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _inner_faces(UL, UR, gc_e, h_min, H, HR, speed, present, fx, weighted, fa, fb):
     """The central-upwind fluxes of the faces [fa, fb) (Eqs. 72–78): one pair of one-sided
     speeds a± per face from every present pair's velocity and the shared sound speed (with
@@ -302,7 +303,7 @@ def _inner_faces(UL, UR, gc_e, h_min, H, HR, speed, present, fx, weighted, fa, f
                    inv, HR[s:], f1)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _wall_face(E, j, f, sign, gc, h_min, weighted, H, HR, speed, hp_, up_):
     """The flux of the wall face f whose inner edge is E[:, j] (its mirror the same
     thicknesses, the normal velocity reversed, ``sign``): no mass, the momentum flux of the
@@ -334,7 +335,7 @@ def _wall_face(E, j, f, sign, gc, h_min, weighted, H, HR, speed, hp_, up_):
     speed[f] = a
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, zeroed, fa, fb):
     """Central-upwind fluxes of all rows through the faces of the interior cells with one
     pair of one-sided speeds per face (Kurganov, Noelle & Petrova 2001). Grains (pairs 0 and

@@ -23,6 +23,7 @@ import math
 
 from numba import njit
 
+from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG, WALL
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
 
@@ -32,7 +33,7 @@ FLUXES = {"central_upwind": CENTRAL_UPWIND,
           "low_dissipation_central_upwind": LOW_DISSIPATION_CENTRAL_UPWIND}
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def reconstruct(h, q, theta, hl, hr, ql, qr, u):
     """Left/right edge values of h and q in every cell that has two neighbours.
 
@@ -66,7 +67,7 @@ def _wall_flux(h, q, gc, h_min):
     return h * u * u + 0.5 * gc * h * h + (abs(u) + c) * h * u, abs(u) + c
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _face_fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1):
     """The faces NG − 1 … f1 − 1 of :func:`fluxes` (from a constant start, so that the loop
     vectorises; the caller passes views shifted to its first face)."""
@@ -98,7 +99,7 @@ def _face_fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1):
         speed[f] = max(ap, -am)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _face_fluxes_ld(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1):
     """:func:`_face_fluxes` with the built-in anti-diffusion of Kurganov & Lin (2007): the
     diffusion a⁺a⁻(U⁺ − U⁻)/(a⁺ − a⁻) of the central-upwind flux becomes
@@ -147,7 +148,7 @@ def _face_fluxes_ld(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1
         speed[f] = max(ap, -am)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed, fa,
            fb, flux=CENTRAL_UPWIND):
     """Central-upwind fluxes through the faces of the interior cells, and the local speed
@@ -196,7 +197,7 @@ def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed
         speed[f] = a
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def max_speed(speed, n):
     """Largest face speed (a separate loop so that the flux loop can vectorise)."""
     ng = NG

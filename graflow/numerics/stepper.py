@@ -19,6 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
+from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG, PERIODIC, fill_ghosts
 from graflow.numerics.reconstruction import desingularised_velocity
 from graflow.numerics.rows import BAD_BUFFER, BAD_CELL
@@ -77,7 +78,7 @@ def _failed(he, hn, qn, neg_tol):
     return (he < neg_tol) | (not hn >= 0.0) | (qn != qn) | (abs(qn) == math.inf)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r_c, hoop,
                          h_min, h_out, q_out, bad):
     """:func:`update` without friction (no velocity division: a separate loop, so that
@@ -105,7 +106,7 @@ def _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, 
     return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad):
     """The failure code of the first failing interior cell of a stage update (the cells a
     loop did not visit are empty, and valid), written
@@ -130,7 +131,7 @@ def _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad):
     return OK
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def held_span(h):
     """(first, last): the first and last index where h is not 0 (NaN counts as held);
     (len(h), −1) where there is none."""
@@ -143,7 +144,7 @@ def held_span(h):
     return n_tot, -1
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def cells_around(first, last, ng, n):
     """The interior cells [j0, j1) within one cell of the cells first … last (indices with
     ghosts); (ng, ng) where last < first (nothing held)."""
@@ -153,7 +154,7 @@ def cells_around(first, last, ng, n):
     return j0, max(min(last + 2, ng + n), j0)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def occupied_range(h, h0, ng, n):
     """The interior cells [j0, j1) within one cell of a cell (ghosts included) where h or h0
     is not 0 (NaN counts as held, so that a failure is not lost); (ng, ng) where there is
@@ -164,7 +165,7 @@ def occupied_range(h, h0, ng, n):
     return cells_around(min(a, a0), max(b, b0), ng, n)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _zero_outside(j0, j1, h_out, q_out):
     """The interior cells outside [j0, j1) (farther than one cell from any thickness of h
     or h0): no flux reaches them and their result is zero, exactly what the cell loop gives
@@ -179,7 +180,7 @@ def _zero_outside(j0, j1, h_out, q_out):
         q_out[j] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _dry_manning_outside(j0, j1, kf, n_manning, g, h_min):
     """Manning's k of h_min in the interior cells outside [j0, j1), what the first stage's
     cell loop would give their empty cells."""
@@ -192,7 +193,7 @@ def _dry_manning_outside(j0, j1, kf, n_manning, g, h_min):
         kf[j] = k_dry
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def update(h, q, h0, q0, a0, a1, dt, h_out, q_out, w, geo, fr, sch, drain, Hd, Hqd):
     """One stage: U_out = F_{a1 dt}(a0 U0 + a1 (U + dt L(U))) on the interior cells.
 
@@ -227,7 +228,7 @@ def update(h, q, h0, q0, a0, a1, dt, h_out, q_out, w, geo, fr, sch, drain, Hd, H
                             inv_r_c, hoop, u_wall, h_min, fr, h_out, q_out, w.bad)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r_c, hoop,
                     u_wall, h_min, g, n_manning, h_out, q_out, kf, bad):
     """:func:`update` with Manning's friction (Eq. 71): a loop of its own, without the
@@ -266,7 +267,7 @@ def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r
     return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e, inv_r_c,
                      hoop, u_wall, h_min, fr, h_out, q_out, bad):
     """:func:`update` with the friction step of the law ``fr`` (Coulomb, μ(I); plain arrays,
@@ -298,7 +299,7 @@ def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, 
     return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _gauge_values(h, q, idx, wgt, h_min, gh, gu):
     for s in range(idx.shape[0]):
         i = idx[s]
@@ -308,7 +309,7 @@ def _gauge_values(h, q, idx, wgt, h_min, gh, gu):
                  + w * desingularised_velocity(h[i + 1], q[i + 1], h_min))
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore):
     """Ghosts, reconstruction and fluxes (into ``w``) of the state (h, q); returns the
     largest face speed. On a bed whose inclination varies (``n_var`` cells ``var_idx``) or
@@ -345,7 +346,7 @@ def _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore):
     return max_speed(speed, n_tot - 2 * NG)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd):
     """The first forward-Euler stage into (h1, q1), redone with the same fluxes over Δt/2,
     at most max_step_halvings times, while it goes negative (a Courant number above 1/2 can
@@ -362,7 +363,7 @@ def _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd):
     return code, dt
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drain, Hd, Hqd):
     """The Runge–Kutta stages of one step from the state ``s``, whose fluxes are in w.Hh,
     w.Hq (Eq. 105).
@@ -404,7 +405,7 @@ def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drai
     return code, dt, 1
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _gauges_at_start(s, geo, sch, gauges, t, g_next):
     """Sample the stations at ``t`` into (h0, u0) and record every sampling time ≤ t not
     yet recorded; returns the next sampling index."""
@@ -419,7 +420,7 @@ def _gauges_at_start(s, geo, sch, gauges, t, g_next):
     return g_next
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _gauges_after_step(s, geo, sch, gauges, t, t_new, g_next):
     """After a step from t to t_new: record every sampling time in (t, t_new] by linear
     interpolation in time between the samples before (h0, u0) and after (h1, u1) the step,

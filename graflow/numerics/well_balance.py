@@ -60,6 +60,7 @@ import math
 import numpy as np
 from numba import njit
 
+from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG
 from graflow.numerics.reconstruction import limited_difference
 from graflow.numerics.single_layer import reconstruct
@@ -74,7 +75,7 @@ N_WB = 8
 MEAN_MARGIN = 0.125
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def bed_coefficients(gs_c, gc_e, dx, shore, wb, var_idx):
     """Fill ``wb`` (N_WB × cells) with the coefficients of the local rest profile of every
     cell that has two neighbours, and ``var_idx`` with the cells (ghosts included) where ζ
@@ -160,7 +161,7 @@ def _curved_edges(h_m, h_j, h_p, theta, a_c, b_c, a_l, b_l, a_r, b_r):
     return ok, h_l, h_r
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _curved_span(h, q, u, a_c, b_c, a_l, b_l, a_r, b_r, theta, hl, hr, ql, qr, m):
     """Equilibrium-corrected edges of m consecutive cells (views: cell k of the edge and
     coefficient rows is entry k + 1 of h, q, u), where they apply; the plain edges
@@ -176,7 +177,7 @@ def _curved_span(h, q, u, a_c, b_c, a_l, b_l, a_r, b_r, theta, hl, hr, ql, qr, m
         qr[k] = q_r if ok else qr[k]
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def reconstruct_balanced(h, q, theta, wb, var_idx, n_var, offset, gs_c, gc_e, dx, shore,
                          hl, hr, ql, qr, u):
     """:func:`graflow.numerics.single_layer.reconstruct`, then the equilibrium-corrected
@@ -241,7 +242,7 @@ def reconstruct_balanced(h, q, theta, wb, var_idx, n_var, offset, gs_c, gc_e, dx
                                          theta, h_l, h_r)
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def drained_fluxes(h, Hh, Hq, dt, dx, periodic, Hh_out, Hq_out):
     """The fluxes of the faces NG − 1 … NG + n − 1 scaled by the draining time step of the
     cell their mass leaves (module notes): a cell loses at most what it holds in one

@@ -11,6 +11,7 @@ import math
 
 from numba import njit
 
+from graflow.jit import borrowing_kernel
 from graflow.physics.dilatancy import _friction_residual, _pressure_of_speed, _relaxed_at_speed
 
 # Newton steps the batch takes before the entries still unconverged are redone by the scalar
@@ -76,7 +77,7 @@ def _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_
     return s_new, lo, hi, abs(s_new - s) <= (NEWTON_TOL if newton else 1e-14) * s_new, phi
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, mu2, i0,
                         rate_terms, phi_max=1.0, shear_per_v=0.0, relax_dt=0.0):
     """Speed v ≥ 0 after the μ(Iv) basal friction (Eq. 86) with the contact pressure taken at
@@ -101,7 +102,7 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
                           rate_terms, phi_max, shear_per_v, relax_dt)[0]
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def _coupled_solve(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, mu2, i0,
                    rate_terms, phi_max, shear_per_v, relax_dt):
     """(v, φ) of :func:`coupled_mu_iv_speed`: the speed and the relaxed φ^s of the last
@@ -120,7 +121,7 @@ def _coupled_solve(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, 
     return min(s * s, w), phi  # s = √w squared may exceed w by an ulp
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_c, phi_lo,
                          mu1, mu2, i0, rate_terms, phi_max, relax_dt, s, lo, hi, state, out,
                          out_phi, count):

@@ -19,6 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
+from graflow.jit import borrowing_kernel
 
 #: Viscous number returned where the particle pressure vanishes under shear [-]:
 #: large enough that μ(Iv) exceeds any load a time step can balance, finite so no inf/NaN
@@ -256,7 +257,7 @@ def _mu_iv_newton(s, lo, hi, qa, qb, r, dmu, c_v, i0):
 BATCH_NEWTON_STEPS = 3
 
 
-@njit(cache=True, error_model="numpy")
+@borrowing_kernel
 def mu_iv_velocities(u_star, dt, load, c_v, mu1, mu2, i0, phi_c, out, count):
     """:func:`mu_iv_velocity` (μ(Iv) of Eq. 86, stopping rule of Eqs. 105–107) for the first
     ``count`` entries of the arrays

@@ -14,7 +14,7 @@ PACKAGE = Path(graflow.__file__).resolve().parent
 
 #: layer of each top-level module or subpackage of graflow (docs/contributing.md)
 LAYERS = {
-    "physics": 0,
+    "physics": 0, "jit": 0,
     "numerics": 1,
     "schemas": 2, "variables": 2, "_version": 2,
     "grid": 3, "result": 3,
