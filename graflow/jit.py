@@ -15,8 +15,10 @@ NRT the arrays are borrowed: the caller (a Python object or an allocating kernel
 them alive for the whole call, which is true of every kernel below ``advance`` and
 ``advance_stack``. A borrowing kernel that allocated an array (``np.empty``) or returned a
 new one would not compile (numba: "NRT required but not enabled"), so the rule cannot be
-broken silently; ``tests/unit/test_jit.py`` checks which kernels borrow and that a borrowing kernel holds
-no NRT call where an ordinary one does.
+broken silently; A borrowing kernel must not return an array either (a view it hands back would carry no
+reference of its own, and a counting caller would release it once too often): none does.
+``tests/unit/test_jit.py`` checks which kernels borrow, that none returns an array, and that
+a borrowing kernel holds no NRT call where an ordinary one does.
 
 ``_nrt`` is numba's option for this (its maintainers' own fix in #2345 and #2350); it is
 not in numba's public documentation, so :data:`HAS_NRT_OPTION` records whether the

@@ -20,7 +20,7 @@ from collections.abc import Iterable
 #: development machine (workflows/first_run.py, workflows/results/first_run.json: pure
 #: fluid and pure grains 29-31 s, the saturated column 103 s; a machine's single-core
 #: speed scales it; under 80 characters, a console line)
-MESSAGE = "compiling kernels (first run only: about 40 s, 80 s with two phases)"
+MESSAGE = "compiling kernels (first run only: about 40 s, 60 s with two phases)"
 
 
 def kernels(scene) -> tuple:

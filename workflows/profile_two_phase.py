@@ -4,7 +4,8 @@ numba's machine code has no symbols that ``perf`` can see, so the child process 
 ``/tmp/perf-<pid>.map`` (the JIT symbol-map format perf reads) with the address of every
 function in ``advance_stack``'s library, then advances the benchmark's saturated mixture
 dam break (workflows/benchmark_paths.py, N = 1e4) for ``--seconds``; the parent runs it under
-``perf record`` and reports each kernel's share of the samples taken inside numba code. Needs
+``perf record`` and reports each kernel's share of the samples taken inside numba code
+(numba's ``NRT_incref``/``NRT_decref`` included: reference counts a kernel keeps). Needs
 ``perf`` (Debian: linux-perf) and a fresh compile: the numba cache is bypassed
 (NUMBA_CACHE_DIR in a temporary directory), since functions loaded from the cache have no
 addresses to map. Not a test and not a timing: shares only.
@@ -62,7 +63,13 @@ def child(case: str, cells: int, seconds: float) -> None:
     advance(1)  # compile
     lib = ms.advance_stack.overloads[ms.advance_stack.signatures[0]].library
     names = sorted(set(re.findall(r'define [^@]*@"?([^"( ]+)"?\(', lib.get_llvm_str())))
-    addrs = sorted((a, n) for n in names if (a := lib.get_pointer_to_function(n)))
+    addrs = [(a, n) for n in names if (a := lib.get_pointer_to_function(n))]
+    # numba's reference counting lives in its runtime's library, not in the kernels': map it
+    # too, so that a kernel that keeps reference counts shows them (graflow/jit.py)
+    from numba.core.runtime import nrt
+
+    addrs = sorted(addrs + [(a, n) for n in ("NRT_incref", "NRT_decref")
+                            if (a := nrt.rtsys.library.get_pointer_to_function(n))])
     with open(f"/tmp/perf-{os.getpid()}.map", "w") as fh:
         for (a, n), (b, _) in zip(addrs, addrs[1:] + [(addrs[-1][0] + 65536, "")]):
             fh.write(f"{a:x} {b - a:x} {_demangle(n)}\n")
@@ -98,7 +105,8 @@ def main() -> None:
     for line in report.splitlines():
         m = re.match(r"\s*([\d.]+)%\s+\[\.\]\s+(\S+)", line)
         if m and (m.group(2).split(".")[0] in KERNEL_MODULES
-                  or m.group(2).lstrip("_").split("_")[0] in LIBM):
+                  or m.group(2).lstrip("_").split("_")[0] in LIBM
+                  or m.group(2).startswith("NRT_")):
             shares[m.group(2)] = shares.get(m.group(2), 0.0) + float(m.group(1))
     total = sum(shares.values())
     rows = sorted(((k, 100.0 * v / total) for k, v in shares.items()), key=lambda kv: -kv[1])

@@ -91,3 +91,41 @@ def test_a_borrowing_kernel_cannot_allocate():
 
     with pytest.raises(Exception, match="empty"):
         njit(**{**jit.BORROWING_OPTIONS, "cache": False})(allocate)(3)
+
+
+def _holds_array(ty) -> bool:
+    from numba.core import types
+
+    if isinstance(ty, types.Array):
+        return True
+    if isinstance(ty, types.BaseTuple):
+        return any(_holds_array(t) for t in getattr(ty, "types", (getattr(ty, "dtype", None),)))
+    return False
+
+
+def test_no_borrowing_kernel_returns_an_array():
+    # an array a borrowing kernel hands back (a view of its argument, say) carries no
+    # reference of its own: a counting caller would release it once too often. Run a short
+    # scene of each path, then check the result types of every kernel compiled in this
+    # process: all of them when the cache was cold (CI), the ones Python calls directly
+    # when it was warm (a kernel loaded from the cache brings its callees' code, not their
+    # signatures).
+    from graflow.schemas import parse_scene
+    from graflow.solver import run
+
+    box = {"shapes": [{"kind": "box", "start": 0.0, "end": 0.5, "value": 0.1}]}
+    grains = {"diameter": 1e-3, "rheology": {"kind": "mu_i", "mu1": 0.38, "mu2": 0.64}}
+    for media, initial in (({"fluid": {"manning_n": 0.01}}, {"fluid_layer": {"thickness": box}}),
+                           ({"grains": grains}, {"grain_layer": {"thickness": box}}),
+                           ({"fluid": {}, "grains": grains},
+                            {"mixture_layer": {"thickness": box,
+                                               "solid_volume_fraction": {"background": 0.58}}})):
+        run(parse_scene({"domain": {"length": 1.0, "cells": 20}, **media, "initial": initial,
+                         "bed": {"kind": "constant", "inclination": 20.0},
+                         "numerics": {"end_time": 0.01}}))
+    compiled = [(name, k) for name, k in _kernels() if k.overloads]
+    assert compiled
+    wrong = [f"{name} -> {cres.signature.return_type}" for name, k in compiled
+             if not k.targetoptions.get("_nrt", True)
+             for cres in k.overloads.values() if _holds_array(cres.signature.return_type)]
+    assert not wrong, wrong
