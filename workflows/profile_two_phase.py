@@ -49,6 +49,13 @@ def _demangle(name: str) -> str:
     return ".".join(parts[-2:]) if len(parts) >= 2 else name[:60]
 
 
+def _libm_name(symbol: str) -> str:
+    """``exp`` of libm's ``exp@GLIBC_2.2.5``, ``__ieee754_exp_fma``, ``__exp_fma``."""
+    name = symbol.split("@")[0].lstrip("_")
+    name = name.removeprefix("ieee754_")
+    return name.removesuffix("_fma").removesuffix("_avx2")
+
+
 def child(case: str, cells: int, seconds: float) -> None:
     from benchmark_paths import scene_for
     from graflow.numerics import mixture_stepper as ms
@@ -104,10 +111,14 @@ def main() -> None:
     shares = {}
     for line in report.splitlines():
         m = re.match(r"\s*([\d.]+)%\s+\[\.\]\s+(\S+)", line)
-        if m and (m.group(2).split(".")[0] in KERNEL_MODULES
-                  or m.group(2).lstrip("_").split("_")[0] in LIBM
-                  or m.group(2).startswith("NRT_")):
-            shares[m.group(2)] = shares.get(m.group(2), 0.0) + float(m.group(1))
+        if not m:
+            continue
+        symbol = m.group(2)
+        if _libm_name(symbol) in LIBM:
+            symbol = "libm." + _libm_name(symbol)  # exp@GLIBC and __ieee754_exp_fma as one
+        if (symbol.split(".")[0] in KERNEL_MODULES or symbol.startswith("libm.")
+                or symbol.startswith("NRT_")):
+            shares[symbol] = shares.get(symbol, 0.0) + float(m.group(1))
     total = sum(shares.values())
     rows = sorted(((k, 100.0 * v / total) for k, v in shares.items()), key=lambda kv: -kv[1])
     for name, share in rows:
