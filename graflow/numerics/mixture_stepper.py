@@ -53,8 +53,7 @@ B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2,
 N_KF = 33
 assert (B_UF, B_UW, B_SHARE, B_LOCKED) == tuple(range(B_UG + 1, B_UG + 5))
 assert (C_UF, C_UW, C_SHARE, C_LOCKED) == tuple(range(C_UG + 1, C_UG + 5))
-from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, cells_around,  # noqa: E402
-                                      held_span)
+from graflow.numerics.stepper import POSITIVITY_CFL, SPEED_TOL, cells_around  # noqa: E402
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -80,16 +79,25 @@ def _finite_and_non_negative(V, j):
     return total - total == 0.0 and thinnest >= 0.0
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _holds(U, j):
+    """Whether cell j of U holds a thickness in any pair (NaN counts as held)."""
+    return U[HG, j] != 0.0 or U[HF, j] != 0.0 or U[HS, j] != 0.0 or U[HW, j] != 0.0
+
+
 @borrowing_kernel
 def _held_span_stack(U):
-    """(first, last) index (ghosts included) where any pair of U holds a thickness
-    (:func:`graflow.numerics.stepper.held_span` of each pair, joined)."""
-    first, last = U.shape[1], -1
-    for p in range(NPAIR):
-        a, b = held_span(U[2 * p])
-        first = min(first, a)
-        last = max(last, b)
-    return first, last
+    """(first, last) index (ghosts included) where any pair of U holds a thickness;
+    ``(n_tot, −1)`` where none does: :func:`graflow.numerics.stepper.held_span` of each
+    pair, joined, in one scan from each end (a pair absent from the whole domain costs no
+    scan of its own)."""
+    n_tot = U.shape[1]
+    for j in range(n_tot):
+        if _holds(U, j):
+            for k in range(n_tot - 1, j - 1, -1):
+                if _holds(U, k):
+                    return j, k
+    return n_tot, -1
 
 
 @borrowing_kernel

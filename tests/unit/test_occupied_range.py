@@ -111,3 +111,21 @@ def test_fluxes_over_the_held_faces_equal_the_full_sweep():
         results.append((H[:, faces].copy(), R[faces].copy(), speed[faces].copy()))
     for x, y in zip(*results):
         assert np.array_equal(x, y)
+
+
+def test_the_stack_span_joins_the_pairs_spans():
+    # one scan of the four thickness rows (mixture_stepper._held_span_stack) gives exactly
+    # the join of held_span over each pair, absent pairs, NaN and cells at both ends included
+    from graflow.numerics.mixture_stepper import _held_span_stack
+    from graflow.numerics.stepper import held_span
+
+    rng = np.random.default_rng(11)
+    for trial in range(200):
+        U = np.zeros((ROWS, 30))
+        for row in rng.choice([0, 2, 4, 6], size=rng.integers(0, 5), replace=True):
+            cells = rng.integers(0, 30, size=rng.integers(1, 4))
+            U[row, cells] = rng.choice([0.1, np.nan, -1e-12])
+        U[1::2] = rng.uniform(-1, 1, (4, 30))  # momenta never count
+        spans = [held_span(U[2 * p]) for p in range(4)]
+        expected = (min(a for a, _ in spans), max(b for _, b in spans))
+        assert _held_span_stack(U) == expected, trial
