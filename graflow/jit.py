@@ -13,10 +13,10 @@ per cell and stage: 33 % of the two-phase kernel's samples were in ``NRT_incref`
 ``NRT_decref`` (``perf``, saturated benchmark scene, N = 1e4; docs/numerics.md). Without
 NRT the arrays are borrowed: the caller (a Python object or an allocating kernel) keeps
 them alive for the whole call, which is true of every kernel below ``advance`` and
-``advance_stack``. A borrowing kernel that allocated an array (``np.empty``) or returned a
-new one would not compile (numba: "NRT required but not enabled"), so the rule cannot be
-broken silently; A borrowing kernel must not return an array either (a view it hands back would carry no
-reference of its own, and a counting caller would release it once too often): none does.
+``advance_stack``. A borrowing kernel that allocates an array does not compile (numba's
+typing has no ``np.empty`` without NRT: a TypingError), so that rule cannot be broken
+silently. Nor may a borrowing kernel return an array: a view it hands back carries no
+reference of its own, and a counting caller would release it once too often. None does.
 ``tests/unit/test_jit.py`` checks which kernels borrow, that none returns an array, and that
 a borrowing kernel holds no NRT call where an ordinary one does.
 
