@@ -99,7 +99,7 @@ def _holds_array(ty) -> bool:
     if isinstance(ty, types.Array):
         return True
     if isinstance(ty, types.BaseTuple):
-        return any(_holds_array(t) for t in getattr(ty, "types", (getattr(ty, "dtype", None),)))
+        return any(_holds_array(t) for t in ty.types)
     return False
 
 
