@@ -159,6 +159,10 @@ def test_resume_from_a_checkpoint_between_sparse_output_times(server):
     srv, directory, scenes, refs = server
     sparse = copy.deepcopy(SINGLE)
     sparse["numerics"]["output_interval"] = 1.0  # t = 0 and t = 1 only
+    # 400 cells run the 1 s in about 0.03 s of wall time, shorter than a few checkpoint
+    # intervals: the kill could land after t = 1 was written (a CI failure). 2000 cells take
+    # about 0.5 s, many checkpoints before t = 1.
+    sparse["domain"]["cells"] = 2000
     scene = directory / "sparse.yaml"
     scene.write_text(yaml.safe_dump(sparse))
     ref = directory / "sparse-ref.nc"
@@ -168,6 +172,7 @@ def test_resume_from_a_checkpoint_between_sparse_output_times(server):
     _kill_after(srv, ["run", scene, "-o", out, "-q", "--checkpoint-interval", "0.02"], out, 1,
                 checkpoint=True)
     with netCDF4.Dataset(out) as nc:
+        assert len(nc.dimensions["time"]) == 1, "killed after the last output time"
         slot = int(nc["checkpoint_valid"][...])
         t_checkpoint = float(nc["checkpoint_time"][slot])
     assert 0.0 < t_checkpoint < 1.0
