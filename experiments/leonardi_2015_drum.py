@@ -21,23 +21,21 @@ checked by the change of the profile over the last 10 s; at 300 s, the former en
 fast drum at 400 cells had only just settled: 5.2 mm over the last 10 s, against 1.3 mm at
 400 s).
 
-The end wall (docs/cases.md, measured on ef6882e at 3.1 cm cells): the slow drum's rear stops
-at 50.8°, 2 m short of the +75° wall. The fast drum's rear is a film (grains on a mixture film
-thinner than a grain) carried up the rising wall to the end wall of every section tried: ±60°,
-±75° and ±88° all have 48 / 32 / 12 mm in the last cell at every output after 200 s. The wall
-sets the fast drum's wet length (7.03 / 8.27 / 9.36 m) and the share of the film in the
-regime thirds; the body does not move with it (front −24.9° / −24.9° / −25.1°, peak 0.529 /
-0.520 / 0.519 m at 10.5–10.7°, grain layer 0.632 / 0.647 / 0.654 m²). A full circumference
-cannot be posed: the bed schema and the depth-averaged theory need |ζ| < 90° (g cos ζ > 0).
+The end wall (docs/cases.md; workflows/drum_case_tables.py at 3.1 cm cells, 400 s): the
+slow drum's rear stops at 50.4°, 2 m short of the +75° wall. The fast drum's rear is a film
+carried up the rising wall to within about one cell of the end of every section tried (±60°,
+±75°, ±88°: rear at 58.7° / 74.1° / 86.3°, below 1 mm thick in the last cell). The section
+sets the fast drum's wet length (6.99 / 8.27 / 9.27 m); the body does not move with it (front
+−25.7° / −25.7° / −25.5°, peak 0.589 / 0.590 / 0.591 m at 11.3–11.4°, grain layer 0.905 /
+0.905 / 0.911 m²). A full circumference cannot be posed: the bed schema and the
+depth-averaged theory need |ζ| < 90° (g cos ζ > 0).
 
-Known result (docs/two-phase.md, Section 9, before the Manning n of 0.027): both drums reach a steady state (the fast one
-to 0.1–2.7 mm per 10 s at N = 200, 0.4 mm at N = 400), whose partition into grain layer, free
-water and mixture does not depend on Δt (grain layer 1.262–1.263 m² at Cr 0.05–0.4, N = 200;
-workflows/drum_steady_state.py) and converges with N (1.263 / 1.317 / 1.337 m² at
-N = 200 / 400 / 800). Until issue 4's fix (drag and basal friction as one backward-Euler
-step, the dilatancy's shear rate relative to the moving wall) the fast drum kept surging and
-its partition depended on Δt at first order. Not reproduced: the fast drum's over-saturated
-middle (its middle is under-saturated).
+Known result (docs/two-phase.md, Section 9; workflows/drum_steady_state.py, 600 s): the
+fast drum reaches a steady state (0.9–3.5 mm per 10 s at N = 200, 3.9 mm at N = 400), whose partition into grain layer, free water and mixture does not depend on Δt
+(grain layer 0.874–0.875 m² at Cr 0.05–0.4, N = 200) and converges with N (0.874 / 0.906 /
+0.922 m² at N = 200 / 400 / 800). Not reproduced: the fast drum's over-saturated middle (its
+middle is under-saturated), and its thinner profile (it is longer but thicker than the slow
+drum's: 0.590 against 0.533 m).
 """
 
 from __future__ import annotations
