@@ -37,6 +37,10 @@ POSITIVITY_CFL = 0.5  # Kurganov & Petrova (2007): a forward-Euler stage keeps h
 # round-off rise (median 6e-7 relative) redid 40 % of the steps of a dam break
 SPEED_TOL = 1.0 + 1e-3
 ONE = np.uint64(1)  # the step of the unsigned cell indices of the update loops
+# m s-1: in a film thinner than h_min, a velocity q/h above this is an artefact of momentum
+# fluxed into a vanishing mass (free fall over 10 km reaches 440 m s-1); the friction step
+# then takes the desingularised velocity of the face fluxes instead (_friction_velocity)
+FILM_SPEED = 1.0e3
 STAGES = {"forward_euler": 1, "ssp_rk2": 2, "ssp_rk3": 3}  # numerics.time_integrator
 
 
@@ -55,6 +59,19 @@ def _friction(fr, u_star, h, dt, normal, h_min):
     if law == NO_FRICTION:
         return u_star
     return math.nan
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _friction_velocity(qn, hn, h_min):
+    """The velocity the basal friction acts on: q/h (0 without mass), except in a film
+    thinner than h_min whose q/h exceeds FILM_SPEED: there the desingularised velocity
+    2hq/(h² + h_min²) the face fluxes use. Such a film (1e-232 m holding the momentum of a
+    neighbour's pressure flux) gave q/h = 1.8e212 m s-1, which overflowed the μ(I) solve
+    (docs/numerics.md, "Films")."""
+    u = qn / hn if hn > 0.0 else 0.0
+    if hn < h_min and abs(u) > FILM_SPEED:
+        u = desingularised_velocity(hn, qn, h_min)
+    return u
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -285,7 +302,7 @@ def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, 
         j = start + np.uint64(i)
         he, hn, qn = _stage_cell(h, q, h0, q0, j, j - ONE, j + ONE, a0, a1, lam, dt, Hh, Hq,
                                  gs_c, gc_c, r_e, inv_r_c, hoop, neg_tol)
-        u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
+        u_star = _friction_velocity(qn, hn, h_min)  # the friction acts on the true velocity
         normal = gc_c[j] + kappa_c[j] * u_star * u_star
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
         u = _friction(fr, u_star - u_wall[j], hn, dt_f, normal, h_min) + u_wall[j]
