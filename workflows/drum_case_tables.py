@@ -25,6 +25,8 @@ from graflow.experiments import REGISTRY
 from graflow.experiments.leonardi_2015_drum import RADIUS
 from graflow.solver import run
 
+from drum_steady_state import layer_state
+
 #: (run, Manning n, half section [degree], cells: 3.1 cm each)
 RUNS = (("slow", 0.01, 75.0, 400), ("slow", 0.027, 75.0, 400),
         ("fast", 0.01, 75.0, 400), ("fast", 0.027, 75.0, 400),
@@ -38,26 +40,23 @@ def measure(name: str, manning_n: float, span_deg: float, cells: int, end: float
     scene = case.runs()[name]
     t0 = time.perf_counter()
     r = run(scene)
-    f, x, dx = r.fields, r.x, r.x[1] - r.x[0]
-    hm, hf, hg = (f[f"{k}_layer_thickness"] for k in ("mixture", "fluid", "grain"))
-    total = hm + hf + hg
+    f, x = r.fields, r.x
+    total = sum(f[f"{k}_layer_thickness"] for k in ("mixture", "fluid", "grain"))
     wet = np.where(total[-1] > WET)[0]
     front, rear = x[wet[0]], x[wet[-1]]
     k_peak = int(np.argmax(total[-1]))
-    k10 = int(np.searchsorted(r.times, r.times[-1] - 10.0 - 1e-9))
     late = r.times > 200.0
     deg = 180.0 / math.pi / RADIUS
     return {"run": name, "manning_n": manning_n, "span_deg": span_deg, "cells": cells,
-            "cell_m": float(dx), "status": r.status, "end_time_s": float(r.times[-1]),
+            "cell_m": float(x[1] - x[0]), "status": r.status, "end_time_s": float(r.times[-1]),
             "front_deg": float(front * deg), "rear_deg": float(rear * deg),
             "wet_length_m": float(rear - front),
             "peak_thickness_m": float(total[-1, k_peak]), "peak_at_deg": float(x[k_peak] * deg),
             "last_cell_thickness_m": float(total[-1, -1]),
             "end_wall_contact_share_after_200s": float((total[late, -1] > WET).mean()),
-            "grain_layer_volume_m2": float(hg[-1].sum() * dx),
-            "free_water_volume_m2": float(hf[-1].sum() * dx),
-            "mixture_volume_m2": float(hm[-1].sum() * dx),
-            "max_change_total_10s_m": float(np.abs(total[-1] - total[k10]).max()),
+            **{k: v for k, v in layer_state(r).items()
+               if k in ("grain_layer_volume_m2", "free_water_volume_m2", "mixture_volume_m2",
+                        "max_change_total_10s_m")},
             "steps": r.steps, "wall_time_s": time.perf_counter() - t0}
 
 

@@ -25,27 +25,34 @@ from graflow.solver import run
 DEFAULT_RUNS = ("200:0.4", "200:0.2", "200:0.1", "200:0.05", "400:0.4", "800:0.4")
 
 
+def layer_state(r) -> dict:
+    """The volumes per metre of drum of the pure-grain layer, the free water and the mixture
+    [m²] at the last output of a run, and the largest (and mean) change over its last 10 s of
+    the mixture and the total thickness [m]."""
+    f, dx = r.fields, r.x[1] - r.x[0]
+    hm, hf, hg = (f[f"{k}_layer_thickness"] for k in ("mixture", "fluid", "grain"))
+    total = hm + hf + hg
+    k10 = int(np.searchsorted(r.times, r.times[-1] - 10.0 - 1e-9))
+    return {"grain_layer_volume_m2": float(hg[-1].sum() * dx),
+            "free_water_volume_m2": float(hf[-1].sum() * dx),
+            "mixture_volume_m2": float(hm[-1].sum() * dx),
+            "max_change_mixture_10s_m": float(np.abs(hm[-1] - hm[k10]).max()),
+            "max_change_total_10s_m": float(np.abs(total[-1] - total[k10]).max()),
+            "mean_change_total_10s_m": float(np.abs(total[-1] - total[k10]).mean())}
+
+
 def study(cells: int, courant: float, end: float) -> dict:
     scene = REGISTRY["leonardi-2015-drum"](cells=cells, end_time=end).runs()["fast"]
     data = scene.model_dump(mode="json")
     data["numerics"].update(courant=courant, output_interval=1.0)
     t0 = time.perf_counter()
     r = run(type(scene).model_validate(data))
-    f, dx = r.fields, r.x[1] - r.x[0]
-    hm, hf, hg = (f[f"{k}_layer_thickness"] for k in ("mixture", "fluid", "grain"))
-    total = hm + hf + hg
-    k10 = int(np.searchsorted(r.times, r.times[-1] - 10.0 - 1e-9))
     row = {"cells": cells, "courant": courant, "end_time_s": float(r.times[-1]),
            "status": r.status, "steps": r.steps, "wall_time_s": time.perf_counter() - t0,
-           "grain_layer_volume_m2": float(hg[-1].sum() * dx),
-           "free_water_volume_m2": float(hf[-1].sum() * dx),
-           "mixture_volume_m2": float(hm[-1].sum() * dx),
-           "max_change_mixture_10s_m": float(np.abs(hm[-1] - hm[k10]).max()),
-           "max_change_total_10s_m": float(np.abs(total[-1] - total[k10]).max()),
-           "mean_change_total_10s_m": float(np.abs(total[-1] - total[k10]).mean())}
+           **layer_state(r)}
     # the grain-layer volume over the last 200 s: its spread says whether it still drifts
     late = r.times >= r.times[-1] - 200.0
-    series = hg[late].sum(axis=1) * dx
+    series = r.fields["grain_layer_thickness"][late].sum(axis=1) * (r.x[1] - r.x[0])
     row["grain_layer_volume_last_200s_min_max_m2"] = [float(series.min()), float(series.max())]
     return row
 
