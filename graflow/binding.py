@@ -9,7 +9,9 @@ from __future__ import annotations
 import numpy as np
 
 from graflow.grid import Grid1D
-from graflow.numerics.records import BedGeometry, LayerFriction
+from graflow.numerics.boundary import PERIODIC
+from graflow.numerics.records import FRICTION_RECORDS, BedGeometry, LayerFriction, PlainBed
+from graflow.numerics.well_balance import is_plain_bed
 from graflow.physics.laws import BY_CODE, GRAIN_BED, bind_friction
 from graflow.result import RunResult
 
@@ -60,19 +62,26 @@ def grain_law(scene) -> tuple[int, tuple[float, ...]]:
 def layer_friction(code: int, params) -> LayerFriction:
     """The kernels' friction record of law ``code`` with its bound ``params`` (in the
     registry's order, FRICTION_LAWS[kind].parameters): each parameter in the field of its
-    name, every other field 0."""
+    name, every other field 0; of the law's own record class
+    (graflow.numerics.records.FRICTION_RECORDS), so that the kernels compile that law only."""
     names = [par.name for par in BY_CODE[code].parameters]
     values = dict.fromkeys(LayerFriction._fields[1:], 0.0)
     for name, value in zip(names, params):
         values[name] = float(value)
-    return LayerFriction(int(code), **values)
+    return FRICTION_RECORDS[code](int(code), **values)
 
 
-def bed_geometry(grid: Grid1D) -> BedGeometry:
-    """The kernels' geometry record of ``grid``."""
-    return BedGeometry(grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, grid.r_e, grid.inv_r_c,
-                       grid.hoop, grid.u_wall, grid.wall_offset_left, grid.wall_offset_right,
-                       int(grid.left), int(grid.right), float(grid.dx))
+def bed_geometry(grid: Grid1D, static_faces: bool | None = None) -> BedGeometry:
+    """The kernels' geometry record of ``grid``: a :class:`PlainBed` where the
+    single-medium kernels need no balanced reconstruction (``static_faces`` given: a
+    frictional medium, True, or a fluid, False; :func:`is_plain_bed`), else a
+    :class:`BedGeometry`, whose kernels decide at run time."""
+    fluid = static_faces is not None and not static_faces and int(grid.left) != PERIODIC
+    plain = static_faces is not None and is_plain_bed(grid.gs_c, grid.gc_e, fluid)
+    return (PlainBed if plain else BedGeometry)(
+        grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, grid.r_e, grid.inv_r_c, grid.hoop,
+        grid.u_wall, grid.wall_offset_left, grid.wall_offset_right, int(grid.left),
+        int(grid.right), float(grid.dx))
 
 
 class Gauges:

@@ -5,7 +5,9 @@ The solver's kernels are ``@njit(cache=True)``: the first process compiles them 
 seconds) and writes numba's on-disk cache, later processes load it (well under a second).
 :func:`will_compile` tells the two apart without compiling or loading anything: it reads
 numba's cache index of each kernel a scene's path calls from Python (``stepper.advance`` for
-one medium; ``mixture_stepper.advance_stack`` and ``diagnostics`` for two phases) wherever
+one medium; ``mixture_stepper.advance_stack`` and ``diagnostics`` for two phases), for the
+time loop the entry of the scene's own records (a law, a face flux, a bed: each compiles
+its own entry, graflow.numerics.records), wherever
 numba's cache locator puts it (``__pycache__`` beside the module, a user cache directory
 when the package is not writable, or ``NUMBA_CACHE_DIR``), and accepts an entry only when
 numba would: same source stamp, same bytecode, same CPU. The kernels these call are linked
@@ -36,31 +38,52 @@ def kernels(scene) -> tuple:
     return (stepper.advance,)
 
 
-def is_cached(kernel) -> bool | None:
+def leading_types(scene) -> tuple:
+    """The numba types of the records a run of ``scene`` passes first to its time loop
+    (``stepper.advance``: state, work, bed, friction, scheme, gauges; ``advance_stack``: U
+    and its records). Their classes select what is compiled (the friction law, the face
+    flux, a plain bed: graflow.numerics.records), so each choice is its own cache entry."""
+    from numba import typeof
+
+    from graflow.solver import stepper_for
+
+    path, _ok = stepper_for(scene)
+    args = (path.U, *path.records) if hasattr(path, "U") else tuple(path.records)
+    return tuple(typeof(a) for a in args)
+
+
+def is_cached(kernel, leading=None) -> bool | None:
     """True when ``kernel`` is compiled in this process or numba's cache holds an entry this
-    process can load; False when it will be compiled; None when that cannot be told (a
-    kernel without an on-disk cache, a numba whose cache internals differ)."""
+    process can load (with ``leading``, one whose first argument types are those); False
+    when it will be compiled; None when that cannot be told (a kernel without an on-disk
+    cache, a numba whose cache internals differ)."""
     try:
-        if kernel.overloads:
+        n = 0 if leading is None else len(leading)
+        if any(tuple(sig[:n]) == tuple(leading or ()) for sig in kernel.signatures):
             return True
         cache = kernel._cache
         index = cache._cache_file._load_index()  # {} when missing or stale
         codegen = kernel.targetctx.codegen()
-        return any(cache._index_key(key[0], codegen) == key for key in index)
+        return any(cache._index_key(key[0], codegen) == key
+                   and tuple(key[0][:n]) == tuple(leading or ()) for key in index)
     except Exception:  # noqa: BLE001 - a notice is never worth a failed run
         return None
 
 
 def will_compile(scenes: Iterable) -> bool:
-    """True when some kernel the runs of ``scenes`` need is known not to be cached (a
-    scene whose path cannot be told counts as cached: the notice never fails a run)."""
-    checked: dict[int, bool | None] = {}
+    """True when some kernel the runs of ``scenes`` need is known not to be cached for
+    their records (a scene whose path cannot be told counts as cached: the notice never
+    fails a run)."""
+    checked: dict[tuple, bool | None] = {}
     for scene in scenes:
         try:
             needed = kernels(scene)
+            leading = leading_types(scene)
         except Exception:  # noqa: BLE001 - not a scene the solver knows: no notice
             continue
-        for kernel in needed:
-            if id(kernel) not in checked:
-                checked[id(kernel)] = is_cached(kernel)
+        for i, kernel in enumerate(needed):
+            first = leading if i == 0 else None  # the time loop; diagnostics: any entry
+            key = (id(kernel), first)
+            if key not in checked:
+                checked[key] = is_cached(kernel, first)
     return any(v is False for v in checked.values())

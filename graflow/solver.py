@@ -18,7 +18,7 @@ from graflow.binding import (Gauges, MaxStepsExceeded, UnsupportedSceneError,  #
                              bed_geometry, finish_run, grain_law, integrator,
                              layer_friction, max_steps_error, needs_two_phase)
 from graflow.numerics.records import LayerGauges, LayerScheme, LayerState, LayerWork
-from graflow.numerics.single_layer import FLUXES
+from graflow.numerics.single_layer import FLUX_RECORDS, FLUXES
 from graflow.physics.laws import FLUID_BED, bind_friction
 from graflow.result import FailureDiagnostic, RunResult
 
@@ -71,13 +71,14 @@ class _LayerStepper:
         # the arrays above, so that the kernel works in place on them
         num, g = self.num, self.gauges
         self.records = (
-            LayerState(self.h, self.q), LayerWork(*self.work, self.bad), bed_geometry(grid),
+            LayerState(self.h, self.q), LayerWork(*self.work, self.bad),
+            bed_geometry(grid, static_faces=bool(path.static_faces)),
             layer_friction(path.law, path.params),
             LayerScheme(limiter_theta=float(num.limiter_theta), courant=float(num.courant),
                         h_min=float(num.h_min), gravity=float(num.gravity),
                         static_faces=bool(path.static_faces), stages=int(self.stages),
                         max_step_halvings=int(num.max_step_halvings),
-                        flux=FLUXES[num.flux]),
+                        flux=FLUX_RECORDS[FLUXES[num.flux]](FLUXES[num.flux])),
             LayerGauges(g.idx, g.wgt, g.times, g.h, g.u, *g.scratch))
 
     @property

@@ -123,13 +123,16 @@ event.register("numba:compile", Listener())
 from graflow.cli import app  # noqa: E402
 
 c0 = time.process_time()
+status = 0
 with tempfile.TemporaryDirectory() as work:
     try:
-        app(["run", sys.argv[1], "-o", str(Path(work) / "x.nc"), "-q"],
-            standalone_mode=False)
-    except SystemExit:
-        pass
+        status = app(["run", sys.argv[1], "-o", str(Path(work) / "x.nc"), "-q"],
+                     standalone_mode=False) or 0
+    except SystemExit as stop:
+        status = stop.code or 0
 total = time.process_time() - c0
+if status:  # a run that failed compiled less than a run does: no profile of it
+    sys.exit(f"graflow run {sys.argv[1]} failed (exit {status})")
 stack, rows = [], []
 for start, cpu, ev in records:
     if start:

@@ -13,9 +13,11 @@ Single medium (:mod:`graflow.numerics.stepper`):
 - :class:`LayerState` ``(h, q)``: thickness and momentum with ghost cells.
 - :class:`LayerWork`: the stage buffers, edge values, fluxes, face speeds, Manning's k
   and the failure record ``bad`` (:mod:`graflow.numerics.rows` ``BAD_*``).
-- :class:`BedGeometry`: the bed and the domain (graflow.grid.Grid1D), shared by both paths.
+- :class:`BedGeometry`: the bed and the domain (graflow.grid.Grid1D), shared by both paths;
+  :class:`PlainBed` where no rest state needs the balanced reconstruction.
 - :class:`LayerFriction`: the basal friction law's code and each law's parameters in their
-  own field (:data:`graflow.physics.laws.FRICTION_LAWS`; a law reads only its own fields).
+  own field (:data:`graflow.physics.laws.FRICTION_LAWS`; a law reads only its own fields);
+  one subclass per law (:data:`FRICTION_RECORDS`).
 - :class:`LayerScheme`: what the numerics section sets (limiter, Courant number, h_min, g,
   stages, halvings, face flux) and whether the faces are static (grains) or hydrodynamic (fluid).
 - :class:`LayerGauges`: the stations' cells and weights, sampling times, records and the
@@ -32,6 +34,8 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+
+from graflow.physics.laws import COULOMB, MANNING, MU_I, NO_FRICTION
 
 
 class LayerState(NamedTuple):
@@ -83,6 +87,18 @@ class BedGeometry(NamedTuple):
     dx: float
 
 
+class PlainBed(BedGeometry):
+    """:class:`BedGeometry` of a bed on which the plain reconstruction is exact at rest: ζ
+    constant along the whole domain, and either horizontal or under a medium with static
+    faces (no shoreline to balance). The binding decides it
+    (:func:`graflow.numerics.well_balance.is_plain_bed`, the scan of
+    :func:`graflow.numerics.well_balance.bed_coefficients`); as for the friction records the
+    class is a compile-time choice: such a run compiles no balanced reconstruction, bed
+    coefficients or draining step."""
+
+    __slots__ = ()
+
+
 class LayerFriction(NamedTuple):
     """The basal friction of one layer: the registry code ``law`` and each law's kernel
     parameters (graflow.physics.laws): manning_n (Manning), tan_delta (Coulomb), mu1, mu2,
@@ -98,11 +114,65 @@ class LayerFriction(NamedTuple):
     volume_fraction: float
 
 
+class NoFriction(LayerFriction):
+    """:class:`LayerFriction` of a frictionless layer (law ``none``)."""
+
+    __slots__ = ()
+
+
+class ManningFriction(LayerFriction):
+    """:class:`LayerFriction` of Manning's law (field ``manning_n``)."""
+
+    __slots__ = ()
+
+
+class CoulombFriction(LayerFriction):
+    """:class:`LayerFriction` of Coulomb's law (field ``tan_delta``)."""
+
+    __slots__ = ()
+
+
+class MuIFriction(LayerFriction):
+    """:class:`LayerFriction` of μ(I) (fields ``mu1``, ``mu2``, ``i0``, ``diameter``,
+    ``volume_fraction``)."""
+
+    __slots__ = ()
+
+
+#: law code → the record class the binding builds (graflow.binding.layer_friction). The
+#: class is a compile-time choice: the kernels select the law's code by the record's numba
+#: type, so a run compiles only its own law (docs/contributing.md, "Compile time"); a plain
+#: LayerFriction selects at run time among every law (what tests that build records by hand
+#: pass, and how an unknown code is shown to give NaN).
+FRICTION_RECORDS = {NO_FRICTION: NoFriction, MANNING: ManningFriction,
+                    COULOMB: CoulombFriction, MU_I: MuIFriction}
+
+
+class FaceFlux(NamedTuple):
+    """The face flux of the single-medium kernels, ``code`` of
+    :data:`graflow.numerics.single_layer.FLUXES`; its class, as for the friction records, is
+    the compile-time choice (:func:`graflow.numerics.single_layer.fluxes`)."""
+
+    code: int
+
+
+class CentralUpwindFlux(FaceFlux):
+    """:class:`FaceFlux` of the central-upwind flux (Kurganov, Noelle & Petrova 2001)."""
+
+    __slots__ = ()
+
+
+class LowDissipationFlux(FaceFlux):
+    """:class:`FaceFlux` of the low-dissipation central-upwind flux (Kurganov & Lin 2007)."""
+
+    __slots__ = ()
+
+
 class LayerScheme(NamedTuple):
     """The numerics of a single-medium run: limiter θ, Courant number, h_min, gravity g,
     static faces (grains: no hydrostatic speed at rest), Runge–Kutta stages (1, 2, 3), the
-    most halvings of a step and the face flux ``flux`` (numerics.flux, a code of
-    :data:`graflow.numerics.single_layer.FLUXES`)."""
+    most halvings of a step and the face flux ``flux`` (numerics.flux: a :class:`FaceFlux`,
+    or a bare code of :data:`graflow.numerics.single_layer.FLUXES`, selected at run time)."""
 
     limiter_theta: float
     courant: float
@@ -111,7 +181,7 @@ class LayerScheme(NamedTuple):
     static_faces: bool
     stages: int
     max_step_halvings: int
-    flux: int
+    flux: FaceFlux | int
 
 
 class LayerGauges(NamedTuple):

@@ -21,16 +21,21 @@ Kernel symbols follow the paper: ``h`` thickness [m], ``q`` = h ū [m² s-1].
 
 import math
 
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG, WALL
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
+from graflow.numerics.records import CentralUpwindFlux, LowDissipationFlux
 
 # numerics.flux: the face flux of the single-medium kernels (LayerScheme.flux)
 CENTRAL_UPWIND, LOW_DISSIPATION_CENTRAL_UPWIND = 0, 1
 FLUXES = {"central_upwind": CENTRAL_UPWIND,
           "low_dissipation_central_upwind": LOW_DISSIPATION_CENTRAL_UPWIND}
+#: flux code → the record the solver passes (LayerScheme.flux)
+FLUX_RECORDS = {CENTRAL_UPWIND: CentralUpwindFlux,
+                LOW_DISSIPATION_CENTRAL_UPWIND: LowDissipationFlux}
 
 
 @borrowing_kernel
@@ -148,6 +153,36 @@ def _face_fluxes_ld(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1
         speed[f] = max(ap, -am)
 
 
+def _inner_faces(flux, hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1):
+    """The inner faces of :func:`fluxes` with the flux ``flux``: a
+    :class:`graflow.numerics.records.FaceFlux` compiles only its own flux; a bare code
+    (an integer) selects at run time. Kernels only (:func:`_select_inner_faces`)."""
+    raise NotImplementedError("_inner_faces is called from jitted code only")
+
+
+@overload(_inner_faces, inline="always", jit_options={"error_model": "numpy"})
+def _select_inner_faces(flux, hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1):
+    """:func:`_inner_faces` for the numba type of ``flux``."""
+    cls = getattr(flux, "instance_class", None)
+    if cls is CentralUpwindFlux:
+        def central(flux, hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1):
+            _face_fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1)
+        return central
+    if cls is LowDissipationFlux:
+        def low_dissipation(flux, hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed,
+                            f1):
+            _face_fluxes_ld(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1)
+        return low_dissipation
+    if isinstance(flux, types.Integer):
+        def by_code(flux, hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1):
+            if flux == LOW_DISSIPATION_CENTRAL_UPWIND:
+                _face_fluxes_ld(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1)
+            else:
+                _face_fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1)
+        return by_code
+    return None
+
+
 @borrowing_kernel
 def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed, fa,
            fb, flux=CENTRAL_UPWIND):
@@ -162,7 +197,9 @@ def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed
     computed (the caller's faces next to a held thickness); the others get zero fluxes and
     speeds, what a pair of empty edges gives. ``flux`` (:data:`FLUXES`) picks the
     central-upwind flux or its low-dissipation form (:func:`_face_fluxes_ld`) for the inner
-    faces; wall faces keep the mirror-state flux of :func:`_wall_flux` with either.
+    faces: a :class:`graflow.numerics.records.FaceFlux` (what the solver passes; only that
+    flux is compiled) or a bare code (selected at run time). Wall faces keep the
+    mirror-state flux of :func:`_wall_flux` with either.
     """
     ng = NG
     n_tot = hl.shape[0]
@@ -175,12 +212,8 @@ def fluxes(hl, hr, ql, qr, gc_e, h_min, static_faces, left, right, Hh, Hq, speed
     speed[fb:ng + n] = 0.0
     if fb > fa:
         s = fa - (ng - 1)
-        if flux == LOW_DISSIPATION_CENTRAL_UPWIND:
-            _face_fluxes_ld(hl[s:], hr[s:], ql[s:], qr[s:], gc_e[s:], h_min, static_faces,
-                            Hh[s:], Hq[s:], speed[s:], fb - s)
-        else:
-            _face_fluxes(hl[s:], hr[s:], ql[s:], qr[s:], gc_e[s:], h_min, static_faces,
-                         Hh[s:], Hq[s:], speed[s:], fb - s)
+        _inner_faces(flux, hl[s:], hr[s:], ql[s:], qr[s:], gc_e[s:], h_min, static_faces,
+                     Hh[s:], Hq[s:], speed[s:], fb - s)
     if left == WALL and fa <= ng - 1:
         f = ng - 1
         hw = max(hl[ng], 0.0)

@@ -18,10 +18,13 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG, PERIODIC, fill_ghosts
 from graflow.numerics.reconstruction import desingularised_velocity
+from graflow.numerics.records import (CoulombFriction, LayerFriction, ManningFriction,
+                                      MuIFriction, NoFriction, PlainBed)
 from graflow.numerics.rows import BAD_BUFFER, BAD_CELL
 from graflow.physics.laws import COULOMB, MANNING, MU_I, NO_FRICTION  # noqa: F401
 from graflow.numerics.single_layer import fluxes, max_speed, reconstruct
@@ -46,19 +49,54 @@ STAGES = {"forward_euler": 1, "ssp_rk2": 2, "ssp_rk3": 3}  # numerics.time_integ
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _friction(fr, u_star, h, dt, normal, h_min):
-    """The basal friction step of law ``fr.law`` over dt on the velocity u* relative to the
+    """The basal friction step of law ``fr`` over dt on the velocity u* relative to the
     bed in :func:`_update_friction` (Coulomb Eqs. 68, 106–107; μ(I) Eqs. 81–83, 106–107);
     NaN for any other code (Manning has its own loop, :func:`_update_manning`; the registry,
-    graflow.physics.laws, binds only registered codes)."""
-    law = fr.law
-    if law == COULOMB:
-        return coulomb_velocity(u_star, dt, normal, fr.tan_delta)
-    if law == MU_I:
-        return mu_i_velocity(u_star, h, dt, normal, fr.mu1, fr.mu2, fr.i0, fr.diameter,
-                             fr.volume_fraction, h_min)
-    if law == NO_FRICTION:
-        return u_star
-    return math.nan
+    graflow.physics.laws, binds only registered codes). A law's record
+    (:data:`graflow.numerics.records.FRICTION_RECORDS`) compiles only its law; a plain
+    :class:`graflow.numerics.records.LayerFriction` selects by ``fr.law`` at run time."""
+    return _law_velocity(fr, u_star, h, dt, normal, h_min)
+
+
+def _law_velocity(fr, u_star, h, dt, normal, h_min):
+    """:func:`_friction` for the numba type of ``fr``; kernels only
+    (:func:`_select_law_velocity`)."""
+    raise NotImplementedError("_law_velocity is called from jitted code only")
+
+
+@overload(_law_velocity, inline="always", jit_options={"error_model": "numpy"})
+def _select_law_velocity(fr, u_star, h, dt, normal, h_min):
+    """:func:`_law_velocity` for the record class of ``fr``."""
+    cls = getattr(fr, "instance_class", None)
+    if cls is CoulombFriction:
+        def coulomb(fr, u_star, h, dt, normal, h_min):
+            return coulomb_velocity(u_star, dt, normal, fr.tan_delta)
+        return coulomb
+    if cls is MuIFriction:
+        def mu_i(fr, u_star, h, dt, normal, h_min):
+            return mu_i_velocity(u_star, h, dt, normal, fr.mu1, fr.mu2, fr.i0, fr.diameter,
+                                 fr.volume_fraction, h_min)
+        return mu_i
+    if cls is NoFriction:
+        def frictionless(fr, u_star, h, dt, normal, h_min):
+            return u_star
+        return frictionless
+    if cls is ManningFriction:  # Manning has its own loop (_update_manning)
+        def not_here(fr, u_star, h, dt, normal, h_min):
+            return math.nan
+        return not_here
+
+    def by_code(fr, u_star, h, dt, normal, h_min):
+        law = fr.law
+        if law == COULOMB:
+            return coulomb_velocity(u_star, dt, normal, fr.tan_delta)
+        if law == MU_I:
+            return mu_i_velocity(u_star, h, dt, normal, fr.mu1, fr.mu2, fr.i0, fr.diameter,
+                                 fr.volume_fraction, h_min)
+        if law == NO_FRICTION:
+            return u_star
+        return math.nan
+    return by_code
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -227,22 +265,70 @@ def update(h, q, h0, q0, a0, a1, dt, h_out, q_out, w, geo, fr, sch, drain, Hd, H
     (:func:`graflow.numerics.well_balance.drained_fluxes`, into the scratch Hd, Hqd; 1, or
     2 on a periodic domain; 0: none).
     """
-    Hh, Hq, dx, h_min = w.Hh, w.Hq, geo.dx, sch.h_min
-    gs_c, gc_c, kappa_c, r_e, inv_r_c, hoop, u_wall = (geo.gs_c, geo.gc_c, geo.kappa_c, geo.r_e,
-                                                       geo.inv_r_c, geo.hoop, geo.u_wall)
-    if drain > 0:
-        drained_fluxes(h, Hh, Hq, dt, dx, drain == 2, Hd, Hqd)
-        Hh = Hd
-        Hq = Hqd
-    if fr.law == NO_FRICTION:
-        return _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e,
-                                    inv_r_c, hoop, h_min, h_out, q_out, w.bad)
-    if fr.law == MANNING:
-        return _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r_c,
-                               hoop, u_wall, h_min, sch.gravity, fr.manning_n, h_out, q_out,
-                               w.kf, w.bad)
-    return _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, r_e,
-                            inv_r_c, hoop, u_wall, h_min, fr, h_out, q_out, w.bad)
+    dx = geo.dx
+    Hh, Hq = _drained(geo, h, w.Hh, w.Hq, dt, dx, drain, Hd, Hqd)
+    return _update_law(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _frictionless_loop(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w):
+    """:func:`_update_frictionless` with the arguments of :func:`_update_law`."""
+    return _update_frictionless(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo.gs_c, geo.gc_c,
+                                geo.r_e, geo.inv_r_c, geo.hoop, sch.h_min, h_out, q_out, w.bad)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _manning_loop(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w):
+    """:func:`_update_manning` with the arguments of :func:`_update_law`."""
+    return _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo.gs_c, geo.gc_c, geo.r_e,
+                           geo.inv_r_c, geo.hoop, geo.u_wall, sch.h_min, sch.gravity,
+                           fr.manning_n, h_out, q_out, w.kf, w.bad)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _friction_loop(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w):
+    """:func:`_update_friction` (Coulomb, μ(I)) with the arguments of :func:`_update_law`."""
+    return _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo.gs_c, geo.gc_c,
+                            geo.kappa_c, geo.r_e, geo.inv_r_c, geo.hoop, geo.u_wall, sch.h_min,
+                            fr, h_out, q_out, w.bad)
+
+
+def _calling(loop):
+    """An implementation of :func:`_update_law` that calls ``loop``."""
+    def impl(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w):
+        return loop(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w)
+    return impl
+
+
+def _update_law(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w):
+    """The update loop of the law ``fr`` in :func:`update`; kernels only
+    (:func:`_select_update_law`)."""
+    raise NotImplementedError("_update_law is called from jitted code only")
+
+
+@overload(_update_law, inline="always", jit_options={"error_model": "numpy"})
+def _select_update_law(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w):
+    """:func:`_update_law` for the record class of ``fr``: a law's record
+    (:data:`graflow.numerics.records.FRICTION_RECORDS`) compiles only its own loop, so a run
+    compiles one of the three; a plain LayerFriction selects by ``fr.law`` at run time."""
+    cls = getattr(fr, "instance_class", None)
+    if cls is NoFriction:
+        return _calling(_frictionless_loop)
+    if cls is ManningFriction:
+        return _calling(_manning_loop)
+    if cls is not None and issubclass(cls, LayerFriction) and cls is not LayerFriction:
+        return _calling(_friction_loop)  # Coulomb, μ(I) and any law of a record class
+
+    def by_code(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w):
+        if fr.law == NO_FRICTION:
+            return _frictionless_loop(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch,
+                                      h_out, q_out, w)
+        if fr.law == MANNING:
+            return _manning_loop(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out,
+                                 q_out, w)
+        return _friction_loop(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out,
+                              q_out, w)
+    return by_code
 
 
 @borrowing_kernel
@@ -326,6 +412,101 @@ def _gauge_values(h, q, idx, wgt, h_min, gh, gu):
                  + w * desingularised_velocity(h[i + 1], q[i + 1], h_min))
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _plain_edges(h, q, w, sch, a, b):
+    """The plain reconstruction (Eqs. 72–76) of the cells a + 1 … b − 2 into ``w``."""
+    reconstruct(h[a:b], q[a:b], sch.limiter_theta, w.hl[a:b], w.hr[a:b], w.ql[a:b],
+                w.qr[a:b], w.speed[a:b])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _balanced_edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):
+    """The reconstruction of the cells c0 … c1 − 1 of :func:`_fluxes_of` on a bed whose
+    inclination varies (``n_var`` > 0) or for a fluid on a slope (``shore``):
+    :func:`graflow.numerics.well_balance.reconstruct_balanced`; else the plain one."""
+    a, b = c0 - 1, c1 + 1
+    hl, hr, ql, qr = w.hl, w.hr, w.ql, w.qr
+    if n_var > 0 or shore:
+        reconstruct_balanced(h[a:b], q[a:b], sch.limiter_theta, wb[:, a:b], var_idx,
+                             n_var, a, geo.gs_c[a:b], geo.gc_e[a:], geo.dx, shore,
+                             hl[a:b], hr[a:b], ql[a:b], qr[a:b], w.speed[a:b])
+        if geo.left == PERIODIC:
+            # the boundary ghosts take their images' edges (the bed coefficients of a
+            # ghost are not its image's), so that both ends see one face
+            n = h.shape[0] - 2 * NG
+            for g, img in ((NG - 1, NG + n - 1), (NG + n, NG)):
+                if c0 <= g < c1 and c0 <= img < c1:
+                    hl[g], hr[g], ql[g], qr[g] = hl[img], hr[img], ql[img], qr[img]
+    else:
+        _plain_edges(h, q, w, sch, a, b)
+
+
+def _edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):
+    """The edge values of :func:`_fluxes_of` for the bed record ``geo``; kernels only."""
+    raise NotImplementedError("_edges is called from jitted code only")
+
+
+@overload(_edges, inline="always", jit_options={"error_model": "numpy"})
+def _select_edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):
+    """A :class:`graflow.numerics.records.PlainBed` compiles the plain reconstruction only;
+    any other bed record :func:`_balanced_edges`."""
+    if getattr(geo, "instance_class", None) is PlainBed:
+        def plain(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):
+            _plain_edges(h, q, w, sch, c0 - 1, c1 + 1)
+        return plain
+
+    def balanced(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):
+        _balanced_edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1)
+    return balanced
+
+
+def _bed_setup(geo, sch, wb, var_idx):
+    """``(n_var, shore)`` of the bed record ``geo`` for :func:`advance`; kernels only."""
+    raise NotImplementedError("_bed_setup is called from jitted code only")
+
+
+@overload(_bed_setup, inline="always", jit_options={"error_model": "numpy"})
+def _select_bed_setup(geo, sch, wb, var_idx):
+    """On a :class:`graflow.numerics.records.PlainBed` no cell varies and no shoreline is
+    balanced (the binding has checked it); on any other bed record
+    :func:`graflow.numerics.well_balance.bed_coefficients` fills ``wb`` and ``var_idx`` and
+    a fluid on a slope (not periodic: no rest state with a shoreline there, and its ghosts
+    would need the shoreline rule mirrored) has shorelines."""
+    if getattr(geo, "instance_class", None) is PlainBed:
+        def plain(geo, sch, wb, var_idx):
+            return np.int64(0), False
+        return plain
+
+    def scanned(geo, sch, wb, var_idx):
+        fluid = not sch.static_faces and geo.left != PERIODIC
+        n_var, sloped = bed_coefficients(geo.gs_c, geo.gc_e, geo.dx, fluid, wb, var_idx)
+        return n_var, sloped and fluid
+    return scanned
+
+
+def _drained(geo, h, Hh, Hq, dt, dx, drain, Hd, Hqd):
+    """The fluxes :func:`update` applies, for the bed record ``geo``; kernels only."""
+    raise NotImplementedError("_drained is called from jitted code only")
+
+
+@overload(_drained, inline="always", jit_options={"error_model": "numpy"})
+def _select_drained(geo, h, Hh, Hq, dt, dx, drain, Hd, Hqd):
+    """On a :class:`graflow.numerics.records.PlainBed` the fluxes as they are; on any
+    other bed record, with ``drain``, the fluxes limited by the draining time step
+    (:func:`graflow.numerics.well_balance.drained_fluxes`, into Hd, Hqd)."""
+    if getattr(geo, "instance_class", None) is PlainBed:
+        def plain(geo, h, Hh, Hq, dt, dx, drain, Hd, Hqd):
+            return Hh, Hq
+        return plain
+
+    def draining(geo, h, Hh, Hq, dt, dx, drain, Hd, Hqd):
+        if drain > 0:
+            drained_fluxes(h, Hh, Hq, dt, dx, drain == 2, Hd, Hqd)
+            return Hd, Hqd
+        return Hh, Hq
+    return draining
+
+
 @borrowing_kernel
 def _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore):
     """Ghosts, reconstruction and fluxes (into ``w``) of the state (h, q); returns the
@@ -343,21 +524,7 @@ def _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore):
     first, last = held_span(h)
     c0, c1 = max(first - 1, 1), min(last + 2, n_tot - 1)
     if c1 > c0:
-        a, b = c0 - 1, c1 + 1
-        if n_var > 0 or shore:
-            reconstruct_balanced(h[a:b], q[a:b], sch.limiter_theta, wb[:, a:b], var_idx,
-                                 n_var, a, geo.gs_c[a:b], geo.gc_e[a:], geo.dx, shore,
-                                 hl[a:b], hr[a:b], ql[a:b], qr[a:b], speed[a:b])
-            if left == PERIODIC:
-                # the boundary ghosts take their images' edges (the bed coefficients of a
-                # ghost are not its image's), so that both ends see one face
-                n = n_tot - 2 * NG
-                for g, img in ((NG - 1, NG + n - 1), (NG + n, NG)):
-                    if c0 <= g < c1 and c0 <= img < c1:
-                        hl[g], hr[g], ql[g], qr[g] = hl[img], hr[img], ql[img], qr[img]
-        else:
-            reconstruct(h[a:b], q[a:b], sch.limiter_theta, hl[a:b], hr[a:b], ql[a:b],
-                        qr[a:b], speed[a:b])
+        _edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1)
     fluxes(hl, hr, ql, qr, geo.gc_e, sch.h_min, sch.static_faces, left, right, w.Hh, w.Hq,
            speed, max(first - 1, NG - 1), min(last + 1, n_tot - NG), sch.flux)
     return max_speed(speed, n_tot - 2 * NG)
@@ -488,9 +655,7 @@ def advance(s, w, geo, fr, sch, gauges, t, t_end, max_steps, g_next):
     var_idx = np.empty(h.shape[0], dtype=np.int64)
     # a fluid's shorelines on a slope (not on a periodic domain, which has no rest state
     # with a shoreline on a slope and whose ghosts would need the shoreline rule mirrored)
-    fluid = not sch.static_faces and geo.left != PERIODIC
-    n_var, sloped = bed_coefficients(geo.gs_c, geo.gc_e, dx, fluid, wb, var_idx)
-    shore = sloped and fluid
+    n_var, shore = _bed_setup(geo, sch, wb, var_idx)
     drain = 1 if shore else 0
     Hd = np.empty_like(w.Hh)
     Hqd = np.empty_like(w.Hq)

@@ -75,6 +75,20 @@ N_WB = 8
 MEAN_MARGIN = 0.125
 
 
+def is_plain_bed(gs_c, gc_e, fluid) -> bool:
+    """Whether :func:`bed_coefficients` finds no cell where ζ varies and the reconstruction
+    balances no shoreline (``n_var == 0`` and not ``sloped and fluid``): ζ constant over
+    every cell and face, and horizontal or ``fluid`` false (a medium with static faces, or
+    a periodic domain). The same scan in numpy, for the binding
+    (:class:`graflow.numerics.records.PlainBed`); tests/unit/test_plain_bed.py checks that
+    the two agree."""
+    gs_c = np.asarray(gs_c)
+    gc_e = np.asarray(gc_e)
+    constant_bed = bool(np.all(gs_c == gs_c[0]) and np.all(gc_e == gc_e[0]))
+    sloped = bool(np.any(gs_c != 0.0))
+    return constant_bed and not (sloped and fluid)
+
+
 @borrowing_kernel
 def bed_coefficients(gs_c, gc_e, dx, shore, wb, var_idx):
     """Fill ``wb`` (N_WB × cells) with the coefficients of the local rest profile of every
