@@ -18,11 +18,11 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-#: the notice, for whoever shows it: the CPU time of a cold run's compile on the 2-core
-#: development machine (workflows/first_run.py, workflows/results/first_run.json: pure
-#: fluid and pure grains 29-31 s, the saturated column 103 s; a machine's single-core
-#: speed scales it; under 80 characters, a console line)
-MESSAGE = "compiling kernels (first run only: about 40 s, 60 s with two phases)"
+#: the notice, for whoever shows it: the wall time of a cold first run on the 2-core
+#: development machine (AMD EPYC, 2026-12-24; workflows/first_run.py,
+#: workflows/results/first_run_records.json: pure fluid 6.1 s, pure grains 6.8 s, the saturated
+#: column 21.3 s; a machine's single-core speed scales it; under 80 characters, a console line)
+MESSAGE = "compiling kernels (first run only: about 7 s, 20 s with two phases)"
 
 
 def kernels(scene) -> tuple:

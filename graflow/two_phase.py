@@ -15,7 +15,9 @@ from graflow.grid import Grid1D
 from graflow.numerics import mixture_params as MP
 from graflow.numerics import mixture_stepper as ms
 from graflow.numerics import stepper
-from graflow.numerics.records import StackGauges, StackGeometry, StackScheme, StackWork
+from graflow.numerics.records import (PlainStackBed, StackGauges, StackGeometry, StackScheme,
+                                      StackWork)
+from graflow.numerics.well_balance import is_plain_bed
 from graflow.numerics.rows import (GEO_HOOP, GEO_INV_R, GEO_R_FACE, GEO_U_WALL, HF, HG, HS, HW,
                                    N_GEO, QF, QG, QS, QW)
 from graflow.physics.laws import BY_CODE, COULOMB, GRAIN_BED, MIXTURE_BED, bind_friction
@@ -137,9 +139,9 @@ class TwoPhaseStepper:
         self.records = (
             StackWork(w["U1"], w["U2"], w["UL"], w["UR"], w["H"], w["R"], w["speed"], w["sc"],
                       w["kf"], w["e"], self.bad),
-            StackGeometry(grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, geo,
-                          grid.wall_offset_left, grid.wall_offset_right, int(grid.left),
-                          int(grid.right), float(grid.dx)),
+            (PlainStackBed if is_plain_bed(grid.gs_c, grid.gc_e, False) else StackGeometry)(
+                grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, geo, grid.wall_offset_left,
+                grid.wall_offset_right, int(grid.left), int(grid.right), float(grid.dx)),
             StackScheme(float(num.limiter_theta), float(num.courant), int(self.stages),
                         int(num.max_step_halvings)),
             self.p,

@@ -486,7 +486,7 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     return ug, uf, us, uw, share, locked, SOLVED, 0.0, 0.0, 0.0, 0.0, 0.0
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@borrowing_kernel
 def friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_fluid, u_wall,
                          p):
     """The end of :func:`layer_friction` once the mixture grains' velocity ``us`` is known

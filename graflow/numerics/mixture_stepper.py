@@ -16,9 +16,11 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG
+from graflow.numerics.records import PlainStackBed
 from graflow.numerics.multilayer import (N_FX, NPAIR, ZEROED, fill_ghosts_stack, fluxes_stack,
                                         reconstruct_stack)
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
@@ -533,6 +535,32 @@ def _record_sample(gauges, g_next, s_w):
                                   else (1.0 - s_w) * s0[r, st] + s_w * s1[r, st])
 
 
+def _stack_bed(bed, n_tot):
+    """``(wb, var_idx, n_var)`` of the bed record ``bed`` for :func:`advance_stack`;
+    kernels only (:func:`_select_stack_bed`)."""
+    raise NotImplementedError("_stack_bed is called from jitted code only")
+
+
+@overload(_stack_bed, inline="always", jit_options={"error_model": "numpy"})
+def _select_stack_bed(bed, n_tot):
+    """On a :class:`graflow.numerics.records.PlainStackBed` no coefficients (``None``: the
+    reconstruction's balanced branch is pruned at compile time, so it is not compiled);
+    on any other bed record the rest-profile coefficients of
+    :func:`graflow.numerics.well_balance.bed_coefficients`: the fluid layer is reconstructed
+    with them where ζ varies, so that a lake at rest stays at rest."""
+    if getattr(bed, "instance_class", None) is PlainStackBed:
+        def plain(bed, n_tot):
+            return None, None, np.int64(0)
+        return plain
+
+    def scanned(bed, n_tot):
+        wb = np.empty((N_WB, n_tot))
+        var_idx = np.empty(n_tot, dtype=np.int64)
+        n_var, _ = bed_coefficients(bed.gs_c, bed.gc_e, bed.dx, False, wb, var_idx)
+        return wb, var_idx, n_var
+    return scanned
+
+
 @njit(cache=True, error_model="numpy")
 def advance_stack(U, w, bed, sch, p, gauges, t, t_end, max_steps, g_next):
     """Advance the stacked state U in place from t towards t_end by at most max_steps steps
@@ -549,9 +577,7 @@ def advance_stack(U, w, bed, sch, p, gauges, t, t_end, max_steps, g_next):
                                  bed.wall_offset_right)
     # the bed's rest-profile coefficients (graflow.numerics.well_balance): the fluid layer
     # is reconstructed with them where ζ varies, so that a lake at rest stays at rest
-    wb = np.empty((N_WB, U.shape[1]))
-    var_idx = np.empty(U.shape[1], dtype=np.int64)
-    n_var, _ = bed_coefficients(bed.gs_c, bed.gc_e, bed.dx, False, wb, var_idx)
+    wb, var_idx, n_var = _stack_bed(bed, U.shape[1])
     if n_g > 0:
         fill_ghosts_stack(U, left, right, off_l, off_r)
         _sample(U, gauges.idx, gauges.wgt, gauges.s0)

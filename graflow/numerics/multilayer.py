@@ -87,7 +87,11 @@ def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1, wb, var_idx, n_var, g
     Only the cells [c0, c1) are reconstructed (1 ≤ c0, c1 ≤ cells − 1; the caller's range of
     cells next to a held thickness: the others' edges are not read). Returns the pairs
     present anywhere, bit p for pair p. An absent pair's edges are zeroed unless bit p of
-    ``zeroed`` says they already are (see :func:`fluxes_stack`)."""
+    ``zeroed`` says they already are (see :func:`fluxes_stack`). ``wb``, ``var_idx`` and
+    ``n_var`` are the bed's rest-profile coefficients
+    (:func:`graflow.numerics.well_balance.bed_coefficients`); ``wb`` None on a bed of constant
+    inclination, where the balanced branch is then not compiled (numba prunes a test of a
+    ``None`` argument before typing)."""
     n_tot = U.shape[1]
     mask = 0
     for p in range(NPAIR):
@@ -107,13 +111,18 @@ def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1, wb, var_idx, n_var, g
         mask |= 1 << p
         if c1 > c0:  # views of the cells c0 − 1 … c1: their inner cells are c0 … c1 − 1
             a, b = c0 - 1, c1 + 1
-            if p == FLUID and n_var > 0:
-                # where ζ varies the fluid layer's edges are those of its rest profile at
-                # rest (graflow.numerics.well_balance; grains at rest are held by friction)
-                reconstruct_balanced(U[rh, a:b], U[rq, a:b], theta, wb[:, a:b], var_idx,
-                                     n_var, a, gs_c[a:b], gc_e[a:], dx, False, UL[rh, a:b],
-                                     UR[rh, a:b], UL[rq, a:b], UR[rq, a:b], u[a:b])
-            else:
+            balanced = False
+            if wb is not None:  # None: a plain bed (pruned at compile time)
+                balanced = p == FLUID and n_var > 0
+                if balanced:
+                    # where ζ varies the fluid layer's edges are those of its rest profile
+                    # at rest (graflow.numerics.well_balance; grains at rest are held by
+                    # friction)
+                    reconstruct_balanced(U[rh, a:b], U[rq, a:b], theta, wb[:, a:b], var_idx,
+                                         n_var, a, gs_c[a:b], gc_e[a:], dx, False,
+                                         UL[rh, a:b], UR[rh, a:b], UL[rq, a:b], UR[rq, a:b],
+                                         u[a:b])
+            if not balanced:
                 reconstruct(U[rh, a:b], U[rq, a:b], theta, UL[rh, a:b], UR[rh, a:b],
                             UL[rq, a:b], UR[rq, a:b], u[a:b])
     return mask

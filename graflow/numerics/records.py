@@ -218,6 +218,16 @@ class StackGeometry(NamedTuple):
     dx: float
 
 
+class PlainStackBed(StackGeometry):
+    """:class:`StackGeometry` of a bed whose inclination is constant (the fluid layer's
+    reconstruction then needs no rest-profile correction,
+    :func:`graflow.numerics.well_balance.is_plain_bed` with ``fluid`` false); as
+    :class:`PlainBed`, a compile-time choice: such a run compiles no balanced
+    reconstruction and no bed coefficients."""
+
+    __slots__ = ()
+
+
 class StackScheme(NamedTuple):
     """The numerics of a two-phase run the closure record does not hold: limiter θ,
     Courant number, Runge–Kutta stages and the most halvings of a step."""

@@ -530,7 +530,7 @@ def _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore):
     return max_speed(speed, n_tot - 2 * NG)
 
 
-@borrowing_kernel
+@njit(cache=True, inline="always", error_model="numpy")
 def _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd):
     """The first forward-Euler stage into (h1, q1), redone with the same fluxes over Δt/2,
     at most max_step_halvings times, while it goes negative (a Courant number above 1/2 can
@@ -547,7 +547,7 @@ def _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd):
     return code, dt
 
 
-@borrowing_kernel
+@njit(cache=True, inline="always", error_model="numpy")
 def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drain, Hd, Hqd):
     """The Runge–Kutta stages of one step from the state ``s``, whose fluxes are in w.Hh,
     w.Hq (Eq. 105).
@@ -668,15 +668,15 @@ def advance(s, w, geo, fr, sch, gauges, t, t_end, max_steps, g_next):
             dt = min(dt, sch.courant * dx / a)
             if t + dt > t_end - 1e-12 * dt:
                 dt = t_end - t
-        code, dt, out = _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var,
-                                shore, drain, Hd, Hqd)
         halvings = 0
-        while code == NEGATIVE_THICKNESS and halvings < sch.max_step_halvings:
+        while True:  # one call site of _stages, which is inlined (compile time)
+            code, dt, out = _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var,
+                                    shore, drain, Hd, Hqd)
+            if code != NEGATIVE_THICKNESS or halvings >= sch.max_step_halvings:
+                break
             halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
             a = _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore)
-            code, dt, out = _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var,
-                                    shore, drain, Hd, Hqd)
         if code != OK:
             break
         if out == 1:

@@ -71,13 +71,15 @@ def _scene(name, **numerics):
     return scene
 
 
-@pytest.mark.parametrize("name, flux, bed, law", [
-    ("dam_break_wet.yaml", CentralUpwindFlux, PlainBed, NoFriction),
-    ("granular_dam_break.yaml", CentralUpwindFlux, PlainBed, CoulombFriction),
-    ("chute_with_runout.yaml", CentralUpwindFlux, BedGeometry, MuIFriction),
+@pytest.mark.parametrize("name, numerics, flux, bed, law", [
+    ("dam_break_wet.yaml", {}, CentralUpwindFlux, PlainBed, NoFriction),
+    ("granular_dam_break.yaml", {}, CentralUpwindFlux, PlainBed, CoulombFriction),
+    ("granular_dam_break.yaml", {"flux": "low_dissipation_central_upwind"},
+     LowDissipationFlux, PlainBed, CoulombFriction),
+    ("chute_with_runout.yaml", {}, CentralUpwindFlux, BedGeometry, MuIFriction),
 ])
-def test_the_binding_picks_the_classes_the_scene_needs(name, flux, bed, law):
-    path, _ = stepper_for(_scene(name))
+def test_the_binding_picks_the_classes_the_scene_needs(name, numerics, flux, bed, law):
+    path, _ = stepper_for(_scene(name, **numerics))
     _s, _w, geo, fr, sch, _g = path.records
     assert type(geo) is bed and type(fr) is law and type(sch.flux) is flux
 
@@ -133,7 +135,17 @@ for name in ("graflow.numerics.stepper", "graflow.numerics.single_layer",
     for attr, obj in vars(importlib.import_module(name)).items():
         if isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == name and obj.signatures:
             compiled.append(f"{name.rsplit('.', 1)[1]}.{attr}")
-print(json.dumps(compiled))
+# the notice's check: this scene's records are cached now; a scene with another law is not
+from graflow import kernel_cache
+from graflow.schemas.loading import load_scene
+scene = load_scene(sys.argv[1])
+if scene.fluid is not None:
+    other = scene.model_copy(update={"fluid": scene.fluid.model_copy(update={"manning_n": 0.03})})
+else:
+    other = scene.model_copy(update={"numerics": scene.numerics.model_copy(
+        update={"flux": "low_dissipation_central_upwind"})})
+print(json.dumps({"compiled": compiled, "again": kernel_cache.will_compile([scene]),
+                  "other": kernel_cache.will_compile([other])}))
 """
 
 UNUSED = {
@@ -161,7 +173,11 @@ def test_a_cold_run_compiles_only_its_law_flux_and_reconstruction(name, tmp_path
                            str(tmp_path / "out.nc")], env=env, cwd=tmp_path,
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    compiled = set(json.loads(proc.stdout.strip().splitlines()[-1]))
+    report = json.loads(proc.stdout.strip().splitlines()[-1])
+    compiled = set(report["compiled"])
     used, unused = UNUSED[name]
     assert used <= compiled, compiled  # the probe sees what the run compiled
     assert not unused & compiled, unused & compiled
+    # the "compiling kernels" notice: none for the same scene again, one for another law
+    # or flux, whose records are another cache entry of advance
+    assert report["again"] is False and report["other"] is True, report
