@@ -27,7 +27,7 @@ generalised minmod θ / SSP-RK2 with the settings of ``GRAFLOW`` (only ``numeric
 ``limiter_theta`` and ``flux`` vary).
 Cost at equal accuracy: log(wall) is interpolated linearly in log(L1) along each curve and
 wall_graflow / wall_pyclaw is given at PyClaw's L1 values that both curves cover (and 6.1e-5,
-1e-4).
+1e-4 and 1e-5, the issue's two targets).
 Ritter's dry-bed dam break (h = 0 for x >= 0) is run once per code/setting at N = 1000.
 Start-up apart from the solves (``startup``): graflow's first run in a fresh process with an
 empty numba cache (compilation) and with the cache written, and PyClaw's worker start (import
@@ -389,7 +389,8 @@ def main() -> None:
     pyclaw.close()
     startup = startup_times(args.pyclaw_python)
     print("start-up:", {k: round(v, 2) for k, v in startup.items() if v is not None})
-    levels = {ref: sorted({TARGET_L1, 1e-4, *(r["l1_m"] for r in curves[ref])}) for ref in PYCLAW}
+    levels = {ref: sorted({TARGET_L1, 1e-4, 1e-5, *(r["l1_m"] for r in curves[ref])})
+              for ref in PYCLAW}
     ratios = {f"{key}/{ref}": {label: {f"{l1:.4g}": cost_ratio(curves[label], curves[ref], l1, key)
                                        for l1 in levels[ref]} for label in GRAFLOW}
               for key in ("wall", "cpu") for ref in PYCLAW}
