@@ -23,6 +23,10 @@ The studies of workflows/results/default_setting.json (2026-12-21, commit 35535c
     graflow tradeoff taylor-noonan-2022-dry -o T/tnd (the same)
     graflow tradeoff he-2022-immersed-fine --target-error 1e-3 -o T/hef
     graflow tradeoff taylor-noonan-2022-saturated --run saturated --target-error 5e-3 -o T/tns
+
+The studies of workflows/results/default_setting_fine.json (2026-12-24, at c220b03; finer
+targets, ranked with ``--courant 0.2,0.4,0.5,0.8``): the first three above with ``--cells
+400,800,1600``, ``--cells 600,1200,2400`` and ``--cells 1650,3300,6600``.
 """
 
 from __future__ import annotations
