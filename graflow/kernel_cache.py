@@ -18,10 +18,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from graflow.compile_ahead import is_cached
+
 #: the notice, for whoever shows it: the wall time of a cold first run on the 2-core
 #: development machine (AMD EPYC, 2026-12-24; workflows/first_run.py,
-#: workflows/results/first_run_records.json: pure fluid 6.1 s, pure grains 6.8 s, the saturated
-#: column 21.3 s; a machine's single-core speed scales it; under 80 characters, a console line)
+#: workflows/results/first_run_records.json and first_run_ahead.json: pure fluid 6.1-7.1 s,
+#: pure grains 6.8-7.4 s, the saturated column 18.4-19.6 s compiling on two cores; a
+#: machine's single-core speed scales it; under 80 characters, a console line)
 MESSAGE = "compiling kernels (first run only: about 7 s, 20 s with two phases)"
 
 
@@ -50,24 +53,6 @@ def leading_types(scene) -> tuple:
     path, _ok = stepper_for(scene)
     args = (path.U, *path.records) if hasattr(path, "U") else tuple(path.records)
     return tuple(typeof(a) for a in args)
-
-
-def is_cached(kernel, leading=None) -> bool | None:
-    """True when ``kernel`` is compiled in this process or numba's cache holds an entry this
-    process can load (with ``leading``, one whose first argument types are those); False
-    when it will be compiled; None when that cannot be told (a kernel without an on-disk
-    cache, a numba whose cache internals differ)."""
-    try:
-        n = 0 if leading is None else len(leading)
-        if any(tuple(sig[:n]) == tuple(leading or ()) for sig in kernel.signatures):
-            return True
-        cache = kernel._cache
-        index = cache._cache_file._load_index()  # {} when missing or stale
-        codegen = kernel.targetctx.codegen()
-        return any(cache._index_key(key[0], codegen) == key
-                   and tuple(key[0][:n]) == tuple(leading or ()) for key in index)
-    except Exception:  # noqa: BLE001 - a notice is never worth a failed run
-        return None
 
 
 def will_compile(scenes: Iterable) -> bool:

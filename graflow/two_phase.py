@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from graflow.binding import Gauges, finish_run, integrator
+from graflow.compile_ahead import compile_two_phase_ahead
 from graflow.grid import Grid1D
 from graflow.numerics import mixture_params as MP
 from graflow.numerics import mixture_stepper as ms
@@ -119,6 +120,7 @@ class TwoPhaseStepper:
     def __init__(self, scene):
 
         self.scene, self.num = scene, scene.numerics
+        self.compiled_ahead = None  # what compile_two_phase_ahead did, at the first advance
         self.grid = grid = Grid1D.from_scene(scene)
         self.p = parameters(scene)
         self.U = initial_state(scene, grid)
@@ -152,6 +154,8 @@ class TwoPhaseStepper:
         return self.gauges.next
 
     def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
+        if self.compiled_ahead is None:  # a first run compiles on two cores
+            self.compiled_ahead = compile_two_phase_ahead(self)
         gauges = self.gauges
         t, k, code, gauges.next = ms.advance_stack(self.U, *self.records, t, t_end, max_steps,
                                                    gauges.next)

@@ -18,7 +18,7 @@ LAYERS = {
     "numerics": 1,
     "schemas": 2, "variables": 2, "_version": 2,
     "grid": 3, "result": 3,
-    "binding": 4, "solver": 4, "two_phase": 4, "controller": 4,
+    "binding": 4, "solver": 4, "two_phase": 4, "controller": 4, "compile_ahead": 4,
     "io": 5, "comparison": 5, "display": 5, "kernel_cache": 5, "datadir": 5, "examples": 5,
     "plotting": 6,
     "campaign": 7, "tradeoff": 7, "sweep": 7, "experiments": 7,
