@@ -1,4 +1,4 @@
-"""A first two-phase run compiles on two cores (issue 17, item 3: a fast first run).
+"""A first two-phase run compiles on two cores.
 
 numba compiles one kernel at a time, in one process, and the two-phase path's cell update
 (``mixture_stepper.update_stack`` with the kernels below it: the friction batches, the
