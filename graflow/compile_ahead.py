@@ -29,7 +29,6 @@ from pathlib import Path
 #: the helper: the run's scene on stdin (JSON), compiles update_stack for its records
 HELPER = r"""
 import sys
-from numba import typeof
 from graflow.schemas import Scene
 from graflow.two_phase import TwoPhaseStepper
 from graflow.compile_ahead import stack_update_signature
@@ -54,6 +53,18 @@ def is_cached(kernel, leading=None) -> bool | None:
                    and tuple(key[0][:n]) == tuple(leading or ()) for key in index)
     except Exception:  # noqa: BLE001 - a notice or a head start is never worth a failed run
         return None
+
+
+def leading_types(stepper) -> tuple:
+    """The numba types of the records a path object (``solver._LayerStepper``,
+    :class:`graflow.two_phase.TwoPhaseStepper`) passes first to its time loop
+    (``stepper.advance``: state, work, bed, friction, scheme, gauges; ``advance_stack``: U and
+    its records). Their classes select what is compiled (graflow.numerics.records), so each
+    choice is its own cache entry."""
+    from numba import typeof
+
+    args = (stepper.U, *stepper.records) if hasattr(stepper, "U") else tuple(stepper.records)
+    return tuple(typeof(a) for a in args)
 
 
 def stack_update_signature(stepper) -> tuple:
@@ -91,12 +102,9 @@ def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
     'serial: <reason>' (the time loop then compiles what is missing itself)."""
     if os.environ.get("GRAFLOW_COMPILE_AHEAD", "1") == "0":
         return "off"
-    from numba import typeof
-
     from graflow.numerics import mixture_stepper as ms
 
-    leading = (typeof(stepper.U), *(typeof(r) for r in stepper.records))
-    if is_cached(ms.advance_stack, leading) is not False:
+    if is_cached(ms.advance_stack, leading_types(stepper)) is not False:
         return "cached"
     if (os.cpu_count() or 1) < 2:
         return "one core"

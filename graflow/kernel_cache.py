@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from graflow.compile_ahead import is_cached
+from graflow.compile_ahead import leading_types as stepper_leading_types
 
 #: the notice, for whoever shows it: the wall time of a cold first run on the 2-core
 #: development machine (AMD EPYC, 2026-12-24; workflows/first_run.py,
@@ -43,16 +44,10 @@ def kernels(scene) -> tuple:
 
 def leading_types(scene) -> tuple:
     """The numba types of the records a run of ``scene`` passes first to its time loop
-    (``stepper.advance``: state, work, bed, friction, scheme, gauges; ``advance_stack``: U
-    and its records). Their classes select what is compiled (the friction law, the face
-    flux, a plain bed: graflow.numerics.records), so each choice is its own cache entry."""
-    from numba import typeof
-
+    (:func:`graflow.compile_ahead.leading_types` of its path object)."""
     from graflow.solver import stepper_for
 
-    path, _ok = stepper_for(scene)
-    args = (path.U, *path.records) if hasattr(path, "U") else tuple(path.records)
-    return tuple(typeof(a) for a in args)
+    return stepper_leading_types(stepper_for(scene)[0])
 
 
 def will_compile(scenes: Iterable) -> bool:

@@ -58,10 +58,30 @@ def _friction(fr, u_star, h, dt, normal, h_min):
     return _law_velocity(fr, u_star, h, dt, normal, h_min)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _coulomb_step(fr, u_star, h, dt, normal, h_min):
+    """Coulomb's friction step of :func:`_friction` (Eqs. 68, 106–107)."""
+    return coulomb_velocity(u_star, dt, normal, fr.tan_delta)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _mu_i_step(fr, u_star, h, dt, normal, h_min):
+    """μ(I)'s friction step of :func:`_friction` (Eqs. 81–83, 106–107)."""
+    return mu_i_velocity(u_star, h, dt, normal, fr.mu1, fr.mu2, fr.i0, fr.diameter,
+                         fr.volume_fraction, h_min)
+
+
 def _law_velocity(fr, u_star, h, dt, normal, h_min):
     """:func:`_friction` for the numba type of ``fr``; kernels only
     (:func:`_select_law_velocity`)."""
     raise NotImplementedError("_law_velocity is called from jitted code only")
+
+
+def _calling_step(step):
+    """An implementation of :func:`_law_velocity` that calls ``step``."""
+    def impl(fr, u_star, h, dt, normal, h_min):
+        return step(fr, u_star, h, dt, normal, h_min)
+    return impl
 
 
 @overload(_law_velocity, inline="always", jit_options={"error_model": "numpy"})
@@ -69,14 +89,9 @@ def _select_law_velocity(fr, u_star, h, dt, normal, h_min):
     """:func:`_law_velocity` for the record class of ``fr``."""
     cls = getattr(fr, "instance_class", None)
     if cls is CoulombFriction:
-        def coulomb(fr, u_star, h, dt, normal, h_min):
-            return coulomb_velocity(u_star, dt, normal, fr.tan_delta)
-        return coulomb
+        return _calling_step(_coulomb_step)
     if cls is MuIFriction:
-        def mu_i(fr, u_star, h, dt, normal, h_min):
-            return mu_i_velocity(u_star, h, dt, normal, fr.mu1, fr.mu2, fr.i0, fr.diameter,
-                                 fr.volume_fraction, h_min)
-        return mu_i
+        return _calling_step(_mu_i_step)
     if cls is NoFriction:
         def frictionless(fr, u_star, h, dt, normal, h_min):
             return u_star
@@ -89,10 +104,9 @@ def _select_law_velocity(fr, u_star, h, dt, normal, h_min):
     def by_code(fr, u_star, h, dt, normal, h_min):
         law = fr.law
         if law == COULOMB:
-            return coulomb_velocity(u_star, dt, normal, fr.tan_delta)
+            return _coulomb_step(fr, u_star, h, dt, normal, h_min)
         if law == MU_I:
-            return mu_i_velocity(u_star, h, dt, normal, fr.mu1, fr.mu2, fr.i0, fr.diameter,
-                                 fr.volume_fraction, h_min)
+            return _mu_i_step(fr, u_star, h, dt, normal, h_min)
         if law == NO_FRICTION:
             return u_star
         return math.nan
