@@ -14,6 +14,10 @@ from graflow.numerics.records import FRICTION_RECORDS, BedGeometry, LayerFrictio
 from graflow.numerics.well_balance import is_plain_bed
 from graflow.physics.laws import BY_CODE, GRAIN_BED, bind_friction
 from graflow.result import RunResult
+from graflow.schemas.numerics import AUTO_SCHEME
+
+#: The numerics fields that may be 'auto', resolved by path (:func:`scheme`).
+SCHEME_SETTINGS = ("courant", "limiter_theta", "time_integrator")
 
 
 class MaxStepsExceeded(RuntimeError):
@@ -43,13 +47,40 @@ def needs_two_phase(scene) -> bool:
         init.grain_layer is not None and init.fluid_layer is not None)
 
 
+def scheme(scene) -> dict[str, float | str]:
+    """The scheme a scene runs with: ``numerics.courant``, ``limiter_theta`` and
+    ``time_integrator``, each 'auto' resolved by path (graflow.schemas.numerics.AUTO_SCHEME:
+    Cr 0.5, θ 2, SSP-RK2 on the single-medium paths; Cr 0.4, θ 1.3, SSP-RK3 on the two-phase
+    path); a number or an integrator named in the scene is used as it is."""
+    num = scene.numerics
+    auto = AUTO_SCHEME["two_phase" if needs_two_phase(scene) else "single_medium"]
+    out: dict[str, float | str] = {}
+    for name in SCHEME_SETTINGS:
+        value = getattr(num, name)
+        out[name] = auto[name] if value == "auto" else value
+    out["courant"], out["limiter_theta"] = float(out["courant"]), float(out["limiter_theta"])
+    return out
+
+
+def auto_settings(scene) -> tuple[str, ...]:
+    """The scheme settings that the scene leaves 'auto' (resolved by :func:`scheme`)."""
+    return tuple(name for name in SCHEME_SETTINGS if getattr(scene.numerics, name) == "auto")
+
+
+def courant(scene) -> float:
+    """The Courant number a scene runs with ('auto': 0.5 on one medium, 0.4 on two phases)."""
+    return float(scheme(scene)["courant"])
+
+
+def limiter_theta(scene) -> float:
+    """The limiter θ a scene runs with ('auto': 2 on one medium, 1.3 on two phases)."""
+    return float(scheme(scene)["limiter_theta"])
+
+
 def integrator(scene) -> str:
     """The time integrator a scene runs with: ``numerics.time_integrator``, where 'auto' is
     'ssp_rk3' on the two-phase path and 'ssp_rk2' on the single-medium paths."""
-    name = scene.numerics.time_integrator
-    if name == "auto":
-        return "ssp_rk3" if needs_two_phase(scene) else "ssp_rk2"
-    return name
+    return str(scheme(scene)["time_integrator"])
 
 
 def grain_law(scene) -> tuple[int, tuple[float, ...]]:

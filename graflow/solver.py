@@ -15,8 +15,8 @@ import numpy as np
 from graflow.grid import Grid1D
 from graflow.numerics import stepper
 from graflow.binding import (Gauges, MaxStepsExceeded, UnsupportedSceneError,  # noqa: F401
-                             bed_geometry, finish_run, grain_law, integrator,
-                             layer_friction, max_steps_error, needs_two_phase)
+                             bed_geometry, courant, finish_run, grain_law, integrator,
+                             layer_friction, limiter_theta, max_steps_error, needs_two_phase)
 from graflow.numerics.records import LayerGauges, LayerScheme, LayerState, LayerWork
 from graflow.numerics.single_layer import FLUX_RECORDS, FLUXES
 from graflow.physics.laws import FLUID_BED, bind_friction
@@ -74,7 +74,7 @@ class _LayerStepper:
             LayerState(self.h, self.q), LayerWork(*self.work, self.bad),
             bed_geometry(grid, static_faces=bool(path.static_faces)),
             layer_friction(path.law, path.params),
-            LayerScheme(limiter_theta=float(num.limiter_theta), courant=float(num.courant),
+            LayerScheme(limiter_theta=limiter_theta(scene), courant=courant(scene),
                         h_min=float(num.h_min), gravity=float(num.gravity),
                         static_faces=bool(path.static_faces), stages=int(self.stages),
                         max_step_halvings=int(num.max_step_halvings),

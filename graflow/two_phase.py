@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from graflow.binding import Gauges, finish_run, integrator
+from graflow.binding import Gauges, courant, finish_run, integrator, limiter_theta
 from graflow.compile_ahead import compile_two_phase_ahead
 from graflow.grid import Grid1D
 from graflow.numerics import mixture_params as MP
@@ -144,7 +144,7 @@ class TwoPhaseStepper:
             (PlainStackBed if is_plain_bed(grid.gs_c, grid.gc_e, False) else StackGeometry)(
                 grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, geo, grid.wall_offset_left,
                 grid.wall_offset_right, int(grid.left), int(grid.right), float(grid.dx)),
-            StackScheme(float(num.limiter_theta), float(num.courant), int(self.stages),
+            StackScheme(limiter_theta(scene), courant(scene), int(self.stages),
                         int(num.max_step_halvings)),
             self.p,
             StackGauges(g.idx, g.wgt, g.times, self.g_out, self.gs0, self.gs1))

@@ -315,7 +315,9 @@ _INTRO = """\
   (`xr.open_dataset(path, group="gauges")`);
 * global attributes: `Conventions`, `title`, `source`, `history`, `references`,
   `graflow_version`, `graflow_scene` (the full scene as JSON), `graflow_paths`,
-  `graflow_time_integrator` (the integrator used: `auto` resolved by path),
+  `graflow_time_integrator`, `graflow_courant` and `graflow_limiter_theta` (the scheme used:
+  `auto` resolved by path, Cr 0.5, θ 2, `ssp_rk2` on one medium, Cr 0.4, θ 1.3, `ssp_rk3` on
+  two phases), `graflow_auto_settings` (which of the three the scene left `auto`),
   `graflow_status` (`completed` or `failed`), `graflow_steps`, `graflow_wall_time_s`
   and, for a failed run, `graflow_failure`.
 

@@ -3,9 +3,12 @@
 to a given error on the verification problems and the cases).
 
 For every study (a directory written by ``graflow tradeoff``): the targets are the errors
-(``--metric``, default profile_rms) of the current default setting at each grid of the study
-(Cr 0.4, θ 1.3, the path's ``auto`` integrator: SSP-RK2 for one medium, SSP-RK3 for two
-phases; central-upwind flux). For every candidate setting (Courant number, θ, integrator,
+(``--metric``, default profile_rms) of the baseline setting ``DEFAULT`` at each grid of the
+study (Cr 0.4, θ 1.3, the path's integrator: SSP-RK2 for one medium, SSP-RK3 for two phases;
+central-upwind flux): the default of both paths when the two result files below were made.
+Since then ``'auto'`` is Cr 0.5, θ 2 on the single-medium paths (the setting these studies
+ranked first there; graflow.schemas.numerics.AUTO_SCHEME) and still Cr 0.4, θ 1.3 on the
+two-phase path; ``DEFAULT`` stays the old setting so that the files can be reproduced. For every candidate setting (Courant number, θ, integrator,
 flux) and target, the cost is the smallest wall time of the candidate's runs, over the
 study's grids, whose error meets the target, divided by the default's wall time at that grid
 (infinite where none meets it). A candidate's score is the geometric mean of its finite
@@ -36,6 +39,7 @@ import json
 import math
 from pathlib import Path
 
+# the baseline: the default of both paths at 35535cb and c220b03 (see the module docstring)
 DEFAULT = {"courant": 0.4, "limiter_theta": 1.3, "flux": "central_upwind"}
 AUTO = {False: "ssp_rk2", True: "ssp_rk3"}  # numerics.time_integrator 'auto', by path
 

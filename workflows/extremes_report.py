@@ -242,7 +242,9 @@ def cfl_prediction(scene, result):
     gc = scene.numerics.gravity * np.cos(result.bed_inclination)
     a = (u + np.sqrt(gc * H)).max(axis=1)
     dx = result.x[1] - result.x[0]
-    return float(np.trapezoid(a, result.times) / (scene.numerics.courant * dx))
+    from graflow.binding import courant  # 'auto' resolved by path
+
+    return float(np.trapezoid(a, result.times) / (courant(scene) * dx))
 
 
 def resolution_point(config, extra, cells, end_time):

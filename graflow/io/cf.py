@@ -113,15 +113,21 @@ def output_fields(fields: dict[str, np.ndarray], h_min: float) -> dict[str, np.n
     return out
 
 
-def _integrator(scene) -> str | None:
-    """The integrator the run used ('auto' resolves by path); None for a scene without
-    numerics (a synthetic result)."""
-    from graflow.solver import integrator
+def _scheme_attrs(scene) -> dict[str, object]:
+    """The scheme the run used, 'auto' resolved by path: ``graflow_time_integrator``,
+    ``graflow_courant``, ``graflow_limiter_theta``, and ``graflow_auto_settings`` (which of
+    them the scene left 'auto'; '' for none). Empty for a scene without numerics (a
+    synthetic result)."""
+    from graflow.binding import auto_settings, scheme
 
     try:
-        return integrator(scene)
+        used, auto = scheme(scene), auto_settings(scene)
     except AttributeError:
-        return None
+        return {}
+    return {"graflow_time_integrator": str(used["time_integrator"]),
+            "graflow_courant": float(used["courant"]),
+            "graflow_limiter_theta": float(used["limiter_theta"]),
+            "graflow_auto_settings": ", ".join(auto)}
 
 
 X_MEANING = {"cartesian": "distance along the bed",
@@ -185,8 +191,7 @@ def _global_attrs(result: RunResult) -> dict[str, object]:
         "graflow_wall_time_s": float(result.wall_time),
     }
     attrs |= _geometry_attrs(result) | _gauge_attrs(result)
-    if _integrator(scene) is not None:
-        attrs["graflow_time_integrator"] = _integrator(scene)
+    attrs |= _scheme_attrs(scene)
     if result.status == "failed":
         attrs["graflow_failure"] = (
             result.failure.message if result.failure is not None else "run failed"

@@ -26,11 +26,13 @@ from __future__ import annotations
 
 import functools
 import reprlib
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, Strict, ValidationError,
+                      WrapValidator)
+from pydantic_core import PydanticCustomError
 
 __all__ = [
     "Count",
@@ -40,6 +42,7 @@ __all__ = [
     "SchemaModel",
     "Real",
     "SchemaProblems",
+    "auto_or_real",
     "format_loc",
     "format_problem",
     "format_value",
@@ -73,6 +76,43 @@ Count = Annotated[int, Strict(), BeforeValidator(_numpy_scalar)]
 #: A switch: true or false only.
 Flag = Annotated[bool, Strict()]
 
+
+
+def auto_or_real(*, gt: float | None = None, ge: float | None = None,
+                 le: float | None = None, lt: float | None = None) -> Any:
+    """A :data:`Real` within the given bounds, or the string ``'auto'`` (a value the solver
+    resolves by path, e.g. ``numerics.courant``). A refused value gives one error that says
+    both what the number must be and that ``'auto'`` is allowed (not one error per member
+    of the union)."""
+    low, high = (gt, "(") if gt is not None else (ge, "[")
+    top, close = (le, "]") if le is not None else (lt, ")")
+    allowed = f"{high}{low:g}, {top:g}{close}"
+    number = Annotated[float, Strict(), Field(gt=gt, ge=ge, le=le, lt=lt),
+                       BeforeValidator(_numpy_scalar)]
+
+    def one_error(value: Any, handler: Any) -> Any:
+        try:
+            return handler(value)
+        except ValidationError as exc:
+            plain = _numpy_scalar(value)
+            if isinstance(plain, int | float) and not isinstance(plain, bool):
+                bound = next(e["msg"] for e in exc.errors() if e["type"] != "literal_error")
+                raise PydanticCustomError(
+                    "auto_or_number", "{bound}, or 'auto'", {"bound": bound}) from None
+            hint = ""
+            if isinstance(plain, bool | np.bool_):
+                hint = ", not a boolean (true/false/yes/no/on/off)"
+            elif isinstance(plain, str):
+                try:
+                    float(plain)
+                    hint = ", not a string: write the number without quotes"
+                except ValueError:
+                    pass
+            raise PydanticCustomError(
+                "auto_or_number", "Input should be 'auto' or a number in {allowed}{hint}",
+                {"allowed": allowed, "hint": hint}) from None
+
+    return Annotated[number | Literal["auto"], WrapValidator(one_error)]
 
 class SchemaModel(BaseModel):
     """Base class of all scene models: strict keys, immutable, finite floats.

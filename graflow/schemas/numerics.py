@@ -7,9 +7,23 @@ from typing import Literal
 import numpy as np
 from pydantic import model_validator
 
-from graflow.schemas.base import Count, Real, NO_UNITS, SchemaModel, SchemaProblems, quantity
+from graflow.schemas.base import (Count, Real, NO_UNITS, SchemaModel, SchemaProblems, auto_or_real,
+                                  quantity)
 
-__all__ = ["Numerics"]
+__all__ = ["AUTO_SCHEME", "Numerics"]
+
+#: What ``'auto'`` means for ``numerics.courant``, ``limiter_theta`` and ``time_integrator``
+#: on each path (``graflow.binding.scheme``): the setting with the lowest time to a given
+#: error on that path's verification problems and cases (docs/numerics.md, "The default scheme").
+#: One medium: Cr 0.5, θ 2 reached the errors of Cr 0.4, θ 1.3 in 0.846 of the time (geometric
+#: mean over Stoker, he-2022-dry and taylor-noonan-2022-dry at N, 2N, 4N cells), with lower error
+#: and lower time at every grid. Two phases: Cr 0.4, θ 1.3 (at Cr 0.5, θ 2 the two-phase Δt
+#: and Δx convergence tests fail) and SSP-RK3 (docs/two-phase.md, Section 6).
+AUTO_SCHEME = {
+    "single_medium": {"courant": 0.5, "limiter_theta": 2.0, "time_integrator": "ssp_rk2"},
+    "two_phase": {"courant": 0.4, "limiter_theta": 1.3, "time_integrator": "ssp_rk3"},
+}
+_ONE, _TWO = AUTO_SCHEME["single_medium"], AUTO_SCHEME["two_phase"]
 
 
 class Numerics(SchemaModel):
@@ -19,16 +33,21 @@ class Numerics(SchemaModel):
     explicit ``output_times`` list, or neither (only 0 and end_time).
     """
 
-    courant: Real = quantity(
-        0.4, description="Courant number of the time step, in (0, 1]", units="1", symbol="C", gt=0.0, le=1.0
+    courant: auto_or_real(gt=0.0, le=1.0) = quantity(  # type: ignore[valid-type]
+        "auto",
+        description="Courant number of the time step, in (0, 1], or 'auto' (the default: "
+        f"{_ONE['courant']:g} on the single-medium paths, pure fluid and pure grains; "
+        f"{_TWO['courant']:g} on the two-phase path; docs/numerics.md, \"The default scheme\")",
+        units="1",
+        symbol="C",
     )
-    limiter_theta: Real = quantity(
-        1.3,
-        description="θ of the generalised minmod limiter (Eq. 104), in [1, 2]",
+    limiter_theta: auto_or_real(ge=1.0, le=2.0) = quantity(  # type: ignore[valid-type]
+        "auto",
+        description="θ of the generalised minmod limiter (Eq. 104), in [1, 2], or 'auto' (the "
+        f"default: {_ONE['limiter_theta']:g} on the single-medium paths, "
+        f"{_TWO['limiter_theta']:g} on the two-phase path)",
         units="1",
         symbol="θ",
-        ge=1.0,
-        le=2.0,
     )
     flux: Literal["central_upwind", "low_dissipation_central_upwind"] = quantity(
         "central_upwind",

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from graflow.tradeoff.errors import METRICS, errors
-from graflow.binding import needs_two_phase
+from graflow.binding import limiter_theta, needs_two_phase
 from graflow.tradeoff.grid import KNOBS, TradeoffGrid, default_cells, variant
 from graflow.tradeoff.pareto import NOISE_FLOOR, pareto_mask, recommend, timing_noise
 
@@ -246,7 +246,7 @@ def run_tradeoff(target: str, out_dir: str | Path, grid: TradeoffGrid | None = N
                                  f"({max(grid.cells)} cells; got {ref_cells})")
     try:  # every scene is validated before anything is written
         ref_setting = {"cells": ref_cells, "courant": reference_courant,
-                       "limiter_theta": base.numerics.limiter_theta,
+                       "limiter_theta": limiter_theta(base),  # 'auto' resolved by path
                        "time_integrator": reference_integrator,
                        "flux": base.numerics.flux}
         ref_scene = variant(base, **ref_setting)

@@ -146,4 +146,4 @@ def test_the_test_sees_a_violation():
     assert "graflow.physics.coupled_friction" in imports
     assert "graflow.numerics.rows" in imports
     cf = _imports(PACKAGE / "io" / "cf.py", "graflow.io.cf")
-    assert "graflow.solver" in cf  # imported inside a function
+    assert "graflow.binding" in cf  # imported inside a function (_scheme_attrs)

@@ -190,6 +190,66 @@ def test_two_phase_failure_reports_the_negative_value_that_stopped_it():
     assert run(type(scene).model_validate(data)).status == "completed"
 
 
+def _two_phase(numerics=None):
+    return parse_scene({"domain": {"length": 1.0, "cells": 10}, "fluid": {},
+                        "grains": {"diameter": 1e-3,
+                                   "rheology": {"kind": "coulomb", "friction_angle": 30}},
+                        "initial": {"grain_layer": {"thickness": {"background": 0.1}},
+                                    "fluid_layer": {"thickness": {"background": 0.1}}},
+                        "numerics": {"end_time": 0.05, **(numerics or {})}})
+
+
+def test_auto_scheme_is_cr_05_theta_2_on_one_medium_and_cr_04_theta_13_on_two_phases():
+    from graflow.binding import auto_settings, scheme
+
+    grains = parse_scene({"domain": {"length": 1.0, "cells": 10},
+                          "grains": {"diameter": 1e-3,
+                                     "rheology": {"kind": "coulomb", "friction_angle": 30}},
+                          "initial": {"grain_layer": {"thickness": {"background": 0.1}}},
+                          "numerics": {"end_time": 0.05}})
+    for one in (_fluid(), grains):
+        assert (one.numerics.courant, one.numerics.limiter_theta) == ("auto", "auto")
+        assert scheme(one) == {"courant": 0.5, "limiter_theta": 2.0,
+                               "time_integrator": "ssp_rk2"}
+    two = _two_phase()
+    assert scheme(two) == {"courant": 0.4, "limiter_theta": 1.3, "time_integrator": "ssp_rk3"}
+    assert auto_settings(two) == ("courant", "limiter_theta", "time_integrator")
+    # a number given in the scene is used as it is, on either path, each field on its own
+    for scene in (_fluid({"courant": 0.3}), _two_phase({"courant": 0.3})):
+        assert scheme(scene)["courant"] == 0.3 and auto_settings(scene) == (
+            "limiter_theta", "time_integrator")
+    assert scheme(_two_phase({"limiter_theta": 2.0}))["limiter_theta"] == 2.0
+    assert scheme(_fluid({"limiter_theta": 1, "courant": 1}))["limiter_theta"] == 1.0
+
+
+def test_auto_scheme_runs_as_the_numbers_it_resolves_to_and_the_file_records_them():
+    from graflow.io import to_dataset
+
+    auto = run(_fluid())
+    explicit = run(_fluid({"courant": 0.5, "limiter_theta": 2.0, "time_integrator": "ssp_rk2"}))
+    before = run(_fluid({"courant": 0.4, "limiter_theta": 1.3}))
+    assert auto.steps == explicit.steps != before.steps
+    for name in auto.fields:
+        np.testing.assert_array_equal(auto.fields[name], explicit.fields[name])
+    attrs = to_dataset(auto).attrs
+    assert (attrs["graflow_courant"], attrs["graflow_limiter_theta"],
+            attrs["graflow_time_integrator"]) == (0.5, 2.0, "ssp_rk2")
+    assert attrs["graflow_auto_settings"] == "courant, limiter_theta, time_integrator"
+    attrs = to_dataset(before).attrs
+    assert (attrs["graflow_courant"], attrs["graflow_limiter_theta"]) == (0.4, 1.3)
+    assert attrs["graflow_auto_settings"] == "time_integrator"
+    assert to_dataset(explicit).attrs["graflow_auto_settings"] == ""
+    # the two-phase path: 'auto' is Cr 0.4, θ 1.3 (bit for bit the same run)
+    a = run(_two_phase())
+    b = run(_two_phase({"courant": 0.4, "limiter_theta": 1.3, "time_integrator": "ssp_rk3"}))
+    assert a.steps == b.steps
+    for name in a.fields:
+        np.testing.assert_array_equal(a.fields[name], b.fields[name])
+    attrs = to_dataset(a).attrs
+    assert (attrs["graflow_courant"], attrs["graflow_limiter_theta"],
+            attrs["graflow_time_integrator"]) == (0.4, 1.3, "ssp_rk3")
+
+
 def test_auto_integrator_is_rk3_on_the_two_phase_path_and_rk2_on_one_medium():
     from graflow.io import to_dataset
     from graflow.solver import integrator

@@ -91,6 +91,12 @@ def _cylinder_28g(cells, flux):
     return parse_scene(data)
 
 
+def _with_numerics(scene, numerics):
+    data = scene.model_dump(mode="json")
+    data["numerics"] |= numerics
+    return parse_scene(data)
+
+
 def test_28g_dam_break_keeps_its_volume_and_is_the_1g_one_on_its_time_scale(flux):
     """Volume ∫ h 2πr dr to 1e-12 at 28 g; without bed friction the shallow-water equations
     hold h(r, t) at gravity g as h(r, t √(g/g1)) at g1, so the 28 g cylinder at T √(9.81/g)
@@ -100,11 +106,17 @@ def test_28g_dam_break_keeps_its_volume_and_is_the_1g_one_on_its_time_scale(flux
     dr = r28.x[1] - r28.x[0]
     vol = (h * 2 * np.pi * r28.x).sum(axis=1) * dr
     assert np.abs(vol / vol[0] - 1).max() < 1e-12
-    h1 = run(_cylinder(300, flux)).fields["fluid_layer_thickness"][-1]
     # same steps, each Δt and speed scaled by √(g/g1) in floating point: round-off only
     # (measured 5.9e-17 m after 476 steps at 300 cells; 1e-12 m leaves room for other
-    # platforms)
-    assert np.abs(h[-1] - h1).max() < 1e-12
+    # platforms). Checked at a stated scheme, Cr 0.4, θ 1.3: at the single-medium default
+    # (Cr 0.5, θ 2) the two runs also take the same steps (394) and agree to 1e-16 m until
+    # the front thins to h_min, where the dry-cell threshold turns the round-off into
+    # 2.5e-12 m (central-upwind) and 6.3e-12 m (low-dissipation) by T (at Cr 0.49, θ 2
+    # 3.8e-10 m): a property of the wet/dry switch at h_min, not of the gravity scaling.
+    pinned = {"courant": 0.4, "limiter_theta": 1.3}
+    h28 = run(_with_numerics(_cylinder_28g(300, flux), pinned)).fields["fluid_layer_thickness"]
+    h1 = run(_with_numerics(_cylinder(300, flux), pinned)).fields["fluid_layer_thickness"][-1]
+    assert np.abs(h28[-1] - h1).max() < 1e-12
 
 
 def test_28g_dam_break_converges_to_a_fine_reference(flux, report):

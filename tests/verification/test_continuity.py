@@ -40,10 +40,12 @@ def _scene(medium: str) -> dict:
             "fluid": WATER,
             "grains": {"diameter": 1e-3, "density": 2500.0, "volume_fraction": 0.6,
                        "rheology": RHEOLOGY.get(medium, RHEOLOGY["mu_i"])},
-            # one integrator for every run (a default that depends on the layers a scene
-            # holds would compare two integrators, not the film's effect)
-            "numerics": {"end_time": 0.5, "output_interval": 0.1,
-                         "time_integrator": "ssp_rk3"}}
+            # one scheme for every run: the 'auto' Courant number, θ and integrator depend on
+            # the layers a scene holds (Cr 0.5, θ 2, SSP-RK2 for one medium; Cr 0.4, θ 1.3,
+            # SSP-RK3 with a film of a second one), and would compare two schemes, not the
+            # film's effect. Pinned to the two-phase path's default.
+            "numerics": {"end_time": 0.5, "output_interval": 0.1, "courant": 0.4,
+                         "limiter_theta": 1.3, "time_integrator": "ssp_rk3"}}
     if medium == "fluid":
         data["bed"] = {"kind": "constant", "inclination": 5.0}
         data["initial"] = {"fluid_layer": {"thickness": _box(0.9)}}

@@ -24,7 +24,8 @@ def test_stoker_constants_match_issue():
 
 
 def _l1(n, initial, exact_fn, flux):
-    result = run(fluid_scene(n, initial, T_END, numerics={"courant": 0.4, "flux": flux}))
+    # the default scheme ('auto': Cr 0.5, θ 2, SSP-RK2 on one medium), what a user runs
+    result = run(fluid_scene(n, initial, T_END, numerics={"flux": flux}))
     h = result.fields["fluid_layer_thickness"][-1]
     dx = 2.0 / n
     return np.sum(np.abs(h - exact_fn(result.x, T_END))) * dx
@@ -50,8 +51,11 @@ def test_dam_break_l1_order(case, flux, report):
 
 
 def test_ritter_front_stays_dry_and_positive(flux):
+    # at the default scheme ('auto': Cr 0.5, θ 2, SSP-RK2 on one medium)
     initial = {"shapes": [{"kind": "box", "start": -1, "end": 0, "value": 1.0}]}
-    result = run(fluid_scene(400, initial, T_END, numerics={"flux": flux}))
+    scene = fluid_scene(400, initial, T_END, numerics={"flux": flux})
+    assert scene.numerics.courant == "auto" and scene.numerics.limiter_theta == "auto"
+    result = run(scene)
     h = result.fields["fluid_layer_thickness"]
     assert result.status == "completed"
     assert h.min() >= 0.0
@@ -64,7 +68,9 @@ def test_ritter_front_stays_dry_and_positive(flux):
     h_min = 1e-4
     assert np.all(h[-1][result.x > front + 6 * 2.0 / 400] <= h_min)
     # the exact h = h_min contour, h = (2 c0 − x/t)²/(9 g), is at 0.9255 m; the computed one
-    # trails it by the front's smearing: measured 0.8675 m (11.6 cells) at N = 400
+    # trails it by the front's smearing: measured at N = 400 0.8875 m (7.6 cells) with the
+    # central-upwind flux, 0.8975 m (5.6 cells) with the low-dissipation one (at Cr 0.4,
+    # θ 1.3, the default before: 0.8675 m, 11.6 cells, and 0.8725 m, 10.6 cells)
     contour = front - np.sqrt(9.0 * 9.81 * h_min) * T_END
     wet_end = result.x[h[-1] > h_min].max()
     assert contour - 14 * 2.0 / 400 < wet_end < contour + 6 * 2.0 / 400, wet_end

@@ -2,14 +2,17 @@
 
 import numpy as np
 
+from graflow.schemas.numerics import AUTO_SCHEME
 from graflow.solver import run
 
 from .conftest import fluid_scene, grain_scene
 
 STEPS = 10_000
+# the scenes run at the default scheme ('auto': the single-medium Courant number and θ)
+COURANT = AUTO_SCHEME["single_medium"]["courant"]
 
 
-def _time_for_steps(cells, length, h_max, courant=0.4, steps=STEPS):
+def _time_for_steps(cells, length, h_max, courant=COURANT, steps=STEPS):
     # Δt = Cr Δx / √(g h_max) at rest, so this end time takes at least `steps` steps
     return 1.05 * steps * courant * (length / cells) / np.sqrt(9.81 * h_max)
 

@@ -18,9 +18,12 @@ import pytest
 from graflow.grid import Grid1D
 from graflow.numerics.well_balance import lake_at_rest
 from graflow.schemas import parse_scene
+from graflow.schemas.numerics import AUTO_SCHEME
 from graflow.solver import run
 
 STEPS = 10_000
+# the scenes run at the default scheme ('auto': the single-medium Courant number and θ)
+COURANT = AUTO_SCHEME["single_medium"]["courant"]
 TOL = 1e-12  # the bound; see the module notes for why round-off stays below it
 
 BEDS = {
@@ -51,7 +54,7 @@ def _table(x, h):
     return {"table": {"x": [float(v) for v in x], "values": [float(v) for v in h]}}
 
 
-def _time_for_steps(cells, h_max, steps=STEPS, courant=0.4):
+def _time_for_steps(cells, h_max, steps=STEPS, courant=COURANT):
     # Δt = Cr Δx / √(g h_max) at rest (g cosζ ≤ g), so this end time takes ≥ `steps` steps
     return 1.05 * steps * courant / cells / np.sqrt(9.81 * h_max)
 

@@ -30,7 +30,9 @@ def _is_numeric(tp) -> bool:
         return True
     origin = typing.get_origin(tp)
     if origin in (list, typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        # a number or 'auto' (numerics.courant, limiter_theta: resolved by path) is a number
+        args = [a for a in typing.get_args(tp)
+                if a is not type(None) and a != typing.Literal["auto"]]
         return bool(args) and all(_is_numeric(a) for a in args)
     return False
 

@@ -66,6 +66,15 @@ BOUNDS = [
     ({"numerics.courant": 0}, "numerics.courant", ["greater than 0", "(got 0)"]),
     ({"numerics.courant": 1.5}, "numerics.courant", ["less than or equal to 1", "(got 1.5)"]),
     ({"numerics.limiter_theta": 2.5}, "numerics.limiter_theta", ["less than or equal to 2", "(got 2.5)"]),
+    ({"numerics.limiter_theta": 0.5}, "numerics.limiter_theta",
+     ["greater than or equal to 1", "or 'auto'", "(got 0.5)"]),
+    ({"numerics.courant": "fast"}, "numerics.courant", ["'auto' or a number in (0, 1]", "(got 'fast')"]),
+    ({"numerics.courant": "0.4"}, "numerics.courant", ["'auto' or a number in (0, 1]", "not a string",
+                                                       "(got '0.4')"]),
+    ({"numerics.limiter_theta": "Auto"}, "numerics.limiter_theta",
+     ["'auto' or a number in [1, 2]", "(got 'Auto')"]),
+    ({"numerics.limiter_theta": True}, "numerics.limiter_theta", ["not a boolean", "(got True)"]),
+    ({"numerics.courant": None}, "numerics.courant", ["'auto' or a number in (0, 1]", "(got None)"]),
     ({"numerics.h_min": 0.5}, "numerics.h_min", ["less than or equal to 0.1", "(got 0.5)"]),
     ({"numerics.gravity": -9.81}, "numerics.gravity", ["greater than 0", "(got -9.81)"]),
     ({"numerics.end_time": 0}, "numerics.end_time", ["greater than 0", "(got 0)"]),
@@ -212,6 +221,24 @@ def test_unknown_top_level_key():
     assert errors[0].startswith("solver: unknown field")
     allowed = "title, description, domain, bed, fluid, grains, mixture, initial, numerics, gauges"
     assert f"allowed fields: {allowed}" in errors[0]
+
+
+def test_a_refused_courant_or_theta_gives_one_error_line():
+    # number or 'auto': one line naming the field, the value and both choices (not one per
+    # member of the union)
+    for field, value in (("courant", 1.5), ("courant", "x"), ("limiter_theta", 3)):
+        (line,) = errors_of(scene(**{f"numerics.{field}": value}))
+        assert line.startswith(f"numerics.{field}: ") and "'auto'" in line, line
+    assert parse_scene(scene(**{"numerics.courant": "auto"})).numerics.courant == "auto"
+    assert parse_scene(scene(**{"numerics.courant": 1})).numerics.courant == 1.0
+    # the JSON Schema (graflow schema) gives both: the bounded number and 'auto'
+    from graflow.schemas import scene_json_schema
+
+    props = scene_json_schema()["$defs"]["Numerics"]["properties"]
+    assert props["courant"]["anyOf"] == [{"exclusiveMinimum": 0.0, "maximum": 1.0, "type": "number"},
+                                         {"const": "auto", "type": "string"}]
+    assert props["limiter_theta"]["anyOf"][0] == {"minimum": 1.0, "maximum": 2.0, "type": "number"}
+    assert props["courant"]["default"] == props["limiter_theta"]["default"] == "auto"
 
 
 def test_several_problems_reported_together():
