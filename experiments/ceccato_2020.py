@@ -76,7 +76,7 @@ class Ceccato2020(ExperimentCase):
                 "thickness": {"shapes": [{"kind": "box", "start": 0.0, "end": L0,
                                           "value": H0}]},
                 "solid_volume_fraction": {"background": 0.6}}},
-            "numerics": {"end_time": self.end_time, "courant": 0.4, "output_times": times},
+            "numerics": {"end_time": self.end_time, "output_times": times},
         })}
 
     def signatures(self, results):

@@ -77,7 +77,7 @@ class _He(ExperimentCase):
                        "volume_fraction": self.volume_fraction,
                        "rheology": {"kind": "mu_i", "mu2": self.mu2,
                                     "mu1": self.mu1_coarse if diameter == COARSE else self.mu1}},
-            "numerics": {"end_time": self.end_time, "courant": 0.4,
+            "numerics": {"end_time": self.end_time,
                          "output_times": sorted(set(self.profile_times)
                                                 | set(np.round(np.linspace(0, self.end_time, 21), 4)))},
         }

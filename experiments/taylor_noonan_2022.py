@@ -88,8 +88,7 @@ class _TaylorNoonan(ExperimentCase):
             "grains": {"diameter": self.diameter, "density": self.grain_density,
                        "volume_fraction": self.volume_fraction,
                        "rheology": {"kind": "mu_i", "mu1": self.mu1, "mu2": self.mu2}},
-            "numerics": {"end_time": self.end_time, "output_interval": 0.5,
-                         "courant": 0.4},
+            "numerics": {"end_time": self.end_time, "output_interval": 0.5},
             "gauges": {"interval": 0.02, "stations": [
                 {"name": "CAM", "x": length + GAUGE_OFFSET}]},
         }
