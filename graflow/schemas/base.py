@@ -77,7 +77,6 @@ Count = Annotated[int, Strict(), BeforeValidator(_numpy_scalar)]
 Flag = Annotated[bool, Strict()]
 
 
-
 def auto_or_real(*, gt: float | None = None, ge: float | None = None,
                  le: float | None = None, lt: float | None = None) -> Any:
     """A :data:`Real` within the given bounds, or the string ``'auto'`` (a value the solver
@@ -113,6 +112,7 @@ def auto_or_real(*, gt: float | None = None, ge: float | None = None,
                 {"allowed": allowed, "hint": hint}) from None
 
     return Annotated[number | Literal["auto"], WrapValidator(one_error)]
+
 
 class SchemaModel(BaseModel):
     """Base class of all scene models: strict keys, immutable, finite floats.
