@@ -538,7 +538,9 @@ def _record_sample(gauges, g_next, s_w):
 def _stack_bed(bed, n_tot):
     """``(wb, var_idx, n_var)`` of the bed record ``bed`` for :func:`advance_stack`;
     kernels only (:func:`_select_stack_bed`)."""
-    raise NotImplementedError("_stack_bed is called from jitted code only")
+    # jitted code never calls this body (the overload below selects at compile time);
+    # with NUMBA_DISABLE_JIT=1 the selector picks the implementation at run time
+    return _select_stack_bed(bed, n_tot)(bed, n_tot)
 
 
 @overload(_stack_bed, inline="always", jit_options={"error_model": "numpy"})

@@ -157,7 +157,11 @@ def _inner_faces(flux, hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed,
     """The inner faces of :func:`fluxes` with the flux ``flux``: a
     :class:`graflow.numerics.records.FaceFlux` compiles only its own flux; a bare code
     (an integer) selects at run time. Kernels only (:func:`_select_inner_faces`)."""
-    raise NotImplementedError("_inner_faces is called from jitted code only")
+    # jitted code never calls this body (the overload below selects at compile time); with
+    # NUMBA_DISABLE_JIT=1 it selects by the record's code (or the bare code) at run time
+    face = (_face_fluxes_ld if getattr(flux, "code", flux) == LOW_DISSIPATION_CENTRAL_UPWIND
+            else _face_fluxes)
+    face(hl, hr, ql, qr, gc_e, h_min, static_faces, Hh, Hq, speed, f1)
 
 
 @overload(_inner_faces, inline="always", jit_options={"error_model": "numpy"})

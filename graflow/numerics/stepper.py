@@ -74,7 +74,10 @@ def _mu_i_step(fr, u_star, h, dt, normal, h_min):
 def _law_velocity(fr, u_star, h, dt, normal, h_min):
     """:func:`_friction` for the numba type of ``fr``; kernels only
     (:func:`_select_law_velocity`)."""
-    raise NotImplementedError("_law_velocity is called from jitted code only")
+    # jitted code never calls this body (the overload below selects at compile time);
+    # with NUMBA_DISABLE_JIT=1 the selector picks the implementation at run time
+    impl = _select_law_velocity(fr, u_star, h, dt, normal, h_min)
+    return impl(fr, u_star, h, dt, normal, h_min)
 
 
 def _calling_step(step):
@@ -317,7 +320,10 @@ def _calling(loop):
 def _update_law(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w):
     """The update loop of the law ``fr`` in :func:`update`; kernels only
     (:func:`_select_update_law`)."""
-    raise NotImplementedError("_update_law is called from jitted code only")
+    # jitted code never calls this body (the overload below selects at compile time);
+    # with NUMBA_DISABLE_JIT=1 the selector picks the implementation at run time
+    impl = _select_update_law(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w)
+    return impl(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out, q_out, w)
 
 
 @overload(_update_law, inline="always", jit_options={"error_model": "numpy"})
@@ -457,7 +463,10 @@ def _balanced_edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):
 
 def _edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):
     """The edge values of :func:`_fluxes_of` for the bed record ``geo``; kernels only."""
-    raise NotImplementedError("_edges is called from jitted code only")
+    # jitted code never calls this body (the overload below selects at compile time);
+    # with NUMBA_DISABLE_JIT=1 the selector picks the implementation at run time
+    impl = _select_edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1)
+    return impl(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1)
 
 
 @overload(_edges, inline="always", jit_options={"error_model": "numpy"})
@@ -476,7 +485,10 @@ def _select_edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):
 
 def _bed_setup(geo, sch, wb, var_idx):
     """``(n_var, shore)`` of the bed record ``geo`` for :func:`advance`; kernels only."""
-    raise NotImplementedError("_bed_setup is called from jitted code only")
+    # jitted code never calls this body (the overload below selects at compile time);
+    # with NUMBA_DISABLE_JIT=1 the selector picks the implementation at run time
+    impl = _select_bed_setup(geo, sch, wb, var_idx)
+    return impl(geo, sch, wb, var_idx)
 
 
 @overload(_bed_setup, inline="always", jit_options={"error_model": "numpy"})
@@ -500,7 +512,10 @@ def _select_bed_setup(geo, sch, wb, var_idx):
 
 def _drained(geo, h, Hh, Hq, dt, dx, drain, Hd, Hqd):
     """The fluxes :func:`update` applies, for the bed record ``geo``; kernels only."""
-    raise NotImplementedError("_drained is called from jitted code only")
+    # jitted code never calls this body (the overload below selects at compile time);
+    # with NUMBA_DISABLE_JIT=1 the selector picks the implementation at run time
+    impl = _select_drained(geo, h, Hh, Hq, dt, dx, drain, Hd, Hqd)
+    return impl(geo, h, Hh, Hq, dt, dx, drain, Hd, Hqd)
 
 
 @overload(_drained, inline="always", jit_options={"error_model": "numpy"})

@@ -11,7 +11,7 @@ Manning update loop vectorises.
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import config, njit, types
 from numba.extending import intrinsic
 
 
@@ -29,6 +29,14 @@ def _from_bits(typingctx, i):
     def codegen(context, builder, signature, args):
         return builder.bitcast(args[0], ir.DoubleType())
     return types.float64(types.int64), codegen
+
+
+if config.DISABLE_JIT:  # NUMBA_DISABLE_JIT=1 (pure-Python diagnostics): the same bit casts
+    def _bits(x):  # noqa: F811
+        return np.array(x, np.float64).view(np.int64)[()]
+
+    def _from_bits(i):  # noqa: F811
+        return np.array(i, np.int64).view(np.float64)[()]
 
 
 #: bits of the initial guess of h^(-1/3): C − bits(h)/3 is the exponent-and-mantissa linear

@@ -155,7 +155,9 @@ class MuIvRheology(SchemaModel):
 
 
 #: the registry's μ(Iv) (graflow.physics.laws), elementwise
-_MU_IV = np.vectorize(mu_of_viscous_number.py_func, otypes=[float])
+# the Python function (py_func; under NUMBA_DISABLE_JIT=1 the function itself)
+_MU_IV = np.vectorize(getattr(mu_of_viscous_number, "py_func", mu_of_viscous_number),
+                      otypes=[float])
 
 #: Any grain rheology, discriminated on ``kind``.
 Rheology = Annotated[CoulombRheology | MuIRheology, Field(discriminator="kind")]
