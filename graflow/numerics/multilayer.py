@@ -204,11 +204,13 @@ def _pair_speeds(hr, qr, hl, ql, c_m, c_p, w, weighted, h_min, u_m, u_p, ap, am,
 
 
 @borrowing_kernel
-def _pair_fluxes(hr, qr, hl, ql, u_m, u_p, hmix_m, hmix_p, mixture, static, gc_e, ap, am, inv,
-                 Hh, Hq, f1):
+def _pair_fluxes(hr, qr, hl, ql, u_m, u_p, hmix_m, hmix_p, mixture, static, joint, w_m, w_p,
+                 gc_e, ap, am, inv, Hh, Hq, f1):
     """Central-upwind flux of one pair through every face (Kurganov, Noelle & Petrova 2001);
     pressure ½ g cosζ h² of a pure layer, ½ g cosζ h^m h_k of a mixture phase (Eqs. 46–47);
-    ``static``: no numerical diffusion where both edge momenta are exactly zero."""
+    ``static``: no numerical diffusion where both edge momenta are exactly zero, and with
+    ``joint`` only where the partner phase's edge velocities ``w_m``, ``w_p`` are zero too
+    (the mixture fluid: a mixture at rest on both sides of a face does not diffuse)."""
     for f in range(NG - 1, f1):
         hm = max(hr[f], 0.0)
         hp = max(hl[f], 0.0)
@@ -222,7 +224,8 @@ def _pair_fluxes(hr, qr, hl, ql, u_m, u_p, hmix_m, hmix_p, mixture, static, gc_e
         a_p = ap[f]
         a_m = am[f]
         diff = a_p * a_m
-        if static and qm == 0.0 and qp == 0.0:
+        if (static and qm == 0.0 and qp == 0.0
+                and (not joint or (w_m[f] == 0.0 and w_p[f] == 0.0))):
             diff = 0.0
         flux_h = (a_p * qm - a_m * qp + diff * (hp - hm)) * inv[f]
         flux_q = (a_p * (qm * um + half_gc * press_m) - a_m * (qp * up + half_gc * press_p)
@@ -305,7 +308,8 @@ def _inner_faces(UL, UR, gc_e, h_min, H, HR, speed, present, fx, weighted, fa, f
             _pair_fluxes(UR[2 * p, s:], UR[2 * p + 1, s:], UL[2 * p, s + 1:],
                          UL[2 * p + 1, s + 1:], fx[U_M + p, s:], fx[U_P + p, s:],
                          fx[HMIX_M, s:], fx[HMIX_P, s:], p >= MIX_S,
-                         p == GRAIN or p == MIX_S, gc_e[s:], ap, am, inv, H[2 * p, s:],
+                         p == GRAIN or p >= MIX_S, p == MIX_F, fx[U_M + MIX_S, s:],
+                         fx[U_P + MIX_S, s:], gc_e[s:], ap, am, inv, H[2 * p, s:],
                          H[2 * p + 1, s:], f1)
     _relative_flux(UR[2 * MIX_F, s:], UL[2 * MIX_F, s + 1:], fx[U_M + MIX_S, s:],
                    fx[U_P + MIX_S, s:], fx[U_M + MIX_F, s:], fx[U_P + MIX_F, s:], ap, am,
@@ -348,7 +352,9 @@ def _wall_face(E, j, f, sign, gc, h_min, weighted, H, HR, speed, hp_, up_):
 def fluxes_stack(UL, UR, gc_e, h_min, left, right, H, HR, speed, present, fx, zeroed, fa, fb):
     """Central-upwind fluxes of all rows through the faces of the interior cells with one
     pair of one-sided speeds per face (Kurganov, Noelle & Petrova 2001). Grains (pairs 0 and
-    2) whose edge momenta are both exactly zero get no numerical diffusion (static faces).
+    2) whose edge momenta are both exactly zero get no numerical diffusion (static faces);
+    so does the mixture fluid (pair 3) where its and the mixture grains' edge momenta are all
+    zero (a mixture at rest does not leak its pore fluid: docs/two-phase.md, Section 4).
     Wall faces carry no mass. ``HR`` receives the upwind-weighted relative flux
     R = h^m φ^f (ū^s − ū^f) of the mixture fluid (Eqs. 75, 78), (a⁺R⁻ − a⁻R⁺)/(a⁺ − a⁻): the
     mixture-volume flux minus the grain-advected one without their common diffusion, so

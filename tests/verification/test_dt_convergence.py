@@ -34,6 +34,12 @@ COLUMNS = [(packing, d, visc) for packing in ("dense", "loose")
                            (2.5e-3, 1e-3))]
 
 
+#: a Δt error below this fraction of the N vs 2N distance is negligible (no order asserted)
+NEGLIGIBLE = 0.05
+#: columns whose Courant 0.4 error exceeds their N vs 2N distance (issue 11)
+COURANT_04_OVER = {"loose-d0.5mm"}
+
+
 def _id(c):
     return f"{c[0]}-d{c[1] * 1e3:g}mm" + ("-water" if c[2] else "")
 
@@ -54,11 +60,19 @@ def test_two_phase_column_converges_in_dt(col, report):
         report(f"dt_{name}_{key}", [float(f"{e:.3g}") for e in errors]
                + [f"order {order:.2f}", f"N vs 2N {grid[key]:.3g}"])
         # the issue's floor for the order in Δt is 0.9 (the stiff sources are split at first
-        # order; measured 0.97–2.2)
-        assert order >= 0.9, (key, errors, order)
+        # order; measured 1.0–1.8). Where every Δt error is below NEGLIGIBLE of the N vs 2N
+        # distance it is not asserted: the dense 0.1 and 0.5 mm columns (1e-4 to 1e-3, 20–400
+        # times below their grid distance) sit on a floor of about 1.5e-4 that does not fall
+        # with Δt (against a Courant 0.003 reference: 1.1–2.4e-4 over Courant 0.0125–0.4, not
+        # monotone; docs/two-phase.md, Section 6)
+        if max(errors) > NEGLIGIBLE * grid[key]:
+            assert order >= 0.9, (key, errors, order)
         # Courant 0.2 is closer to the converged answer than N is to 2N at Courant 0.4
-        # (at Courant 0.4 it is too for 7 of these 10 columns: docs/two-phase.md, Section 6)
         assert dist[0.2][key] < grid[key], (key, dist[0.2][key], grid[key])
+        # and so is Courant 0.4 (the default), but for the loose 0.5 mm column (issue 11:
+        # 1.13 times its grid distance; docs/two-phase.md, Section 6)
+        if name not in COURANT_04_OVER:
+            assert dist[0.4][key] < grid[key], (key, dist[0.4][key], grid[key])
     for key in ("grains_front", "fluid_front"):
         # the fronts (1 mm) move at most 2 cells between Courant 0.4 and the reference
         assert dist[0.4][key] <= 2 * dx + 1e-12, (key, dist[0.4][key])
