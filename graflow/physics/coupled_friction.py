@@ -25,24 +25,71 @@ MAX_NEWTON_STEPS = 60
 # leaves at most 2e-7, far below the time-discretisation error of a step; one evaluation
 # for most cells
 NEWTON_TOL = 1e-7
+# probes of :func:`_root_below` (v down to w/4096)
+ROOT_PROBES = 6
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, rate_terms):
-    """``(at_rest, s0, top)``: whether the grains stay at rest (w ≤ a_dt μ1 p_c(0)), else the
-    start s0 of the search in s = √v, the root of the fixed-load μ(Iv) quadratic at p_c(w)
-    (an upper bound of the fixed-load root, as in graflow.physics.mixture.mu_iv_velocity),
-    kept in [1e-3 √w, √w]; top = √w bounds the root."""
+def _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0,
+              rate_terms, phi_max, shear_per_v, relax_dt):
+    """``(g, dg/ds, φ)``: g(s) = v + a_dt F(v) − w at v = s², with φ^s that after the
+    dilatancy relaxation at the speed s² where ``relax_dt`` > 0 (dg/ds leaves out dφ/ds)."""
+    phi = phi_s
+    if relax_dt > 0.0:
+        phi = _relaxed_at_speed(s * s, load, e1, k3, k2q, phi_s, phi_c, phi_lo, phi_max,
+                                shear_per_v, relax_dt)
+    g, dg = _friction_residual(s, w, a_dt, load, e1, k3 * (phi - phi_c), k3, k2q, q, phi,
+                               phi_c, phi_lo, mu1, dmu, i0, rate_terms)
+    return g, dg, phi
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0, rate_terms,
+                phi_max, shear_per_v, relax_dt):
+    """``(found, lo, hi)``: a bracket lo < hi in s of a root of g in (0, √w] where the grains
+    would stop at the pressure of rest (g(0) = a_dt μ1 p_c(0) − w ≥ 0). Where the friction
+    falls with the speed (a loose, contracting mixture: the excess pore pressure of the motion
+    liquefies it) g can dip below 0 between g(0) ≥ 0 and g(√w) > 0: the moving grains then
+    have a speed that balances the step, and stopping them would make the stop depend on Δt
+    (the speed below which a creeping mixture stops grows with Δt). Probed at
+    v = w/4, w/16, …, w 4^-ROOT_PROBES (g > 0 at the probe above each)."""
+    hi = math.sqrt(w)
+    s = hi
+    for _ in range(ROOT_PROBES):
+        s = 0.5 * s
+        g, _, _ = _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
+                            i0, rate_terms, phi_max, shear_per_v, relax_dt)
+        if g < 0.0:
+            return True, s, hi
+        hi = s
+    return False, 0.0, 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0,
+                   rate_terms, phi_max, shear_per_v, relax_dt):
+    """``(at_rest, s0, lo, top)``: whether the grains stay at rest (w ≤ a_dt μ1 p_c(0) and no
+    root below, :func:`_root_below`), else the start s0 of the search in s = √v and its
+    bracket (lo, top): from the bracket of :func:`_root_below` its midpoint; otherwise the
+    root of the fixed-load μ(Iv) quadratic at p_c(w) (an upper bound of the fixed-load root,
+    as in graflow.physics.mixture.mu_iv_velocity), kept in [1e-3 √w, √w], with lo = 0 and
+    top = √w."""
     x0 = max(load, 0.0)
     if w <= a_dt * mu1 * x0:
-        return True, 0.0, 0.0
+        if w > 0.0:
+            found, lo, hi = _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo,
+                                        mu1, dmu, i0, rate_terms, phi_max, shear_per_v,
+                                        relax_dt)
+            if found:
+                return False, 0.5 * (lo + hi), lo, hi
+        return True, 0.0, 0.0, 0.0
     top = math.sqrt(w)
     xw, _, _ = _pressure_of_speed(w, load, e1, a, k3, k2q, phi_s, phi_c, phi_lo)
     r = w - a_dt * xw * mu1
     qa = 1.0 + rate_terms * a_dt * q
     qb = rate_terms * 2.5 * phi_c * a_dt * math.sqrt(q * xw)
     s = 2.0 * r / (qb + math.sqrt(qb * qb + 4.0 * qa * r)) if r > 0.0 else 0.5 * top
-    return False, min(max(s, 1e-3 * top), top), top
+    return False, min(max(s, 1e-3 * top), top), 0.0, top
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -55,12 +102,8 @@ def _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_
     rounded, would then fall outside it and send the search into bisection. With ``relax_dt`` > 0 φ^s is that after the dilatancy
     relaxation at the speed s² (:func:`graflow.physics.dilatancy._relaxed_at_speed`); dg/ds
     leaves out dφ/ds."""
-    phi = phi_s
-    if relax_dt > 0.0:
-        phi = _relaxed_at_speed(s * s, load, e1, k3, k2q, phi_s, phi_c, phi_lo, phi_max,
-                                shear_per_v, relax_dt)
-    g, dg = _friction_residual(s, w, a_dt, load, e1, k3 * (phi - phi_c), k3, k2q, q, phi,
-                               phi_c, phi_lo, mu1, dmu, i0, rate_terms)
+    g, dg, phi = _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
+                           i0, rate_terms, phi_max, shear_per_v, relax_dt)
     if g == 0.0:
         return s, lo, hi, True, phi
     step = g / dg if dg > 0.0 else math.inf
@@ -92,8 +135,9 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
     viscosity; lagging p_c by a step alternates stop and surge. Grains at rest stay at rest
     while w ≤ a_dt μ1 p_c(0). Otherwise the root in (0, w] is found in s = √v (smooth where
     the √Iv term is not) by Newton safeguarded by bisection (:func:`_coupled_newton`) from
-    :func:`_coupled_start`; where F falls with v (loose mixtures, liquefaction) the root found
-    is one of the roots. ``rate_terms`` 0 drops the q v and √Iv terms (Coulomb friction
+    :func:`_coupled_start`; where F falls with v (loose mixtures, liquefaction) a moving cell
+    under the test of rest is kept moving if g has a root below √w (:func:`_root_below`),
+    and the root found is one of the roots. ``rate_terms`` 0 drops the q v and √Iv terms (Coulomb friction
     μ1 = μ2 = tanδ). With ``relax_dt`` > 0 the pressure is that of the mixture after its
     dilatancy relaxation over ``relax_dt`` at the new speed (γ̇ = ``shear_per_v`` v): friction
     and dilatancy as one backward-Euler step in the speed (E and the load are kept at the
@@ -107,11 +151,12 @@ def _coupled_solve(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, 
                    rate_terms, phi_max, shear_per_v, relax_dt):
     """(v, φ) of :func:`coupled_mu_iv_speed`: the speed and the relaxed φ^s of the last
     evaluation (φ^s where the grains stay at rest)."""
-    at_rest, s, top = _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo,
-                                     mu1, rate_terms)
+    at_rest, s, lo, hi = _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c,
+                                        phi_lo, mu1, mu2 - mu1, i0, rate_terms, phi_max,
+                                        shear_per_v, relax_dt)
     if at_rest:
         return 0.0, phi_s
-    lo, hi, phi = 0.0, top, phi_s
+    phi = phi_s
     for _ in range(MAX_NEWTON_STEPS):
         s, lo, hi, done, phi = _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q,
                                                phi_s, phi_c, phi_lo, mu1, mu2 - mu1, i0,
@@ -135,10 +180,10 @@ def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_
     at least ``count`` entries (state 0 searching, 1 at rest, 2 converged)."""
     dmu = mu2 - mu1
     for k in range(count):
-        at_rest, s[k], hi[k] = _coupled_start(w[k], a_dt[k], load[k], e1[k],
-                                              k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k],
-                                              phi_s[k], phi_c, phi_lo, mu1, rate_terms)
-        lo[k] = 0.0
+        at_rest, s[k], lo[k], hi[k] = _coupled_start(
+            w[k], a_dt[k], load[k], e1[k], k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k],
+            phi_s[k], phi_c, phi_lo, mu1, dmu, i0, rate_terms, phi_max, shear_per_v[k],
+            relax_dt)
         out_phi[k] = phi_s[k]
         state[k] = 1.0 if at_rest else 0.0
     for _ in range(COUPLED_BATCH_STEPS):

@@ -36,8 +36,6 @@ COLUMNS = [(packing, d, visc) for packing in ("dense", "loose")
 
 #: a Δt error below this fraction of the N vs 2N distance is negligible (no order asserted)
 NEGLIGIBLE = 0.05
-#: columns whose Courant 0.4 error exceeds their N vs 2N distance (issue 11)
-COURANT_04_OVER = {"loose-d0.5mm"}
 
 
 def _id(c):
@@ -69,10 +67,9 @@ def test_two_phase_column_converges_in_dt(col, report):
             assert order >= 0.9, (key, errors, order)
         # Courant 0.2 is closer to the converged answer than N is to 2N at Courant 0.4
         assert dist[0.2][key] < grid[key], (key, dist[0.2][key], grid[key])
-        # and so is Courant 0.4 (the default), but for the loose 0.5 mm column (issue 11:
-        # 1.13 times its grid distance; docs/two-phase.md, Section 6)
-        if name not in COURANT_04_OVER:
-            assert dist[0.4][key] < grid[key], (key, dist[0.4][key], grid[key])
+        # and so is Courant 0.4, the default (the issue's criterion; measured 0.0014–0.97 of
+        # the grid distance, docs/two-phase.md, Section 6)
+        assert dist[0.4][key] < grid[key], (key, dist[0.4][key], grid[key])
     for key in ("grains_front", "fluid_front"):
         # the fronts (1 mm) move at most 2 cells between Courant 0.4 and the reference
         assert dist[0.4][key] <= 2 * dx + 1e-12, (key, dist[0.4][key])
