@@ -43,7 +43,7 @@ def _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, 
     return g, dg, phi
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@borrowing_kernel  # a call, not inlined: the probes stay out of the batch's start loop
 def _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0, rate_terms,
                 phi_max, shear_per_v, relax_dt):
     """``(found, lo, hi)``: a bracket lo < hi in s of a root of g in (0, √w] where the grains
@@ -65,31 +65,44 @@ def _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i
     return False, 0.0, 0.0
 
 
+#: what :func:`_coupled_start` says of an entry (the batch's ``state``)
+SEARCHING, AT_REST, CONVERGED, PROBE = 0.0, 1.0, 2.0, 3.0
+
+
 @njit(cache=True, inline="always", error_model="numpy")
-def _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0,
-                   rate_terms, phi_max, shear_per_v, relax_dt):
-    """``(at_rest, s0, lo, top)``: whether the grains stay at rest (w ≤ a_dt μ1 p_c(0) and no
-    root below, :func:`_root_below`), else the start s0 of the search in s = √v and its
-    bracket (lo, top): from the bracket of :func:`_root_below` its midpoint; otherwise the
-    root of the fixed-load μ(Iv) quadratic at p_c(w) (an upper bound of the fixed-load root,
-    as in graflow.physics.mixture.mu_iv_velocity), kept in [1e-3 √w, √w], with lo = 0 and
-    top = √w."""
+def _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, rate_terms):
+    """``(state, s0, top)``: :data:`AT_REST` where the grains stay at rest (w ≤ a_dt μ1 p_c(0)
+    with nothing to probe), :data:`PROBE` where the test of rest holds but a root may lie below
+    (:func:`_probe_start`: a contracting mixture, a < 0, with w > 0); else :data:`SEARCHING`
+    from the start s0 of the search in s = √v, the root of the fixed-load μ(Iv) quadratic at
+    p_c(w) (an upper bound of the fixed-load root, as in graflow.physics.mixture.mu_iv_velocity),
+    kept in [1e-3 √w, √w], with the bracket (0, top = √w). No call inside: the batch's loop
+    over this start stays a plain loop."""
     x0 = max(load, 0.0)
     if w <= a_dt * mu1 * x0:
-        if w > 0.0:
-            found, lo, hi = _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo,
-                                        mu1, dmu, i0, rate_terms, phi_max, shear_per_v,
-                                        relax_dt)
-            if found:
-                return False, 0.5 * (lo + hi), lo, hi
-        return True, 0.0, 0.0, 0.0
+        # a ≥ 0 (φ^s ≥ φ^c, dilating): p_c(v) ≥ p_c(0) at every v, the relaxation never
+        # passing φ*(v) ≤ φ^c, so F(v) ≥ μ1 p_c(0) and g > 0 on (0, √w]: no root to probe for
+        return (PROBE if w > 0.0 and a < 0.0 else AT_REST), 0.0, 0.0
     top = math.sqrt(w)
     xw, _, _ = _pressure_of_speed(w, load, e1, a, k3, k2q, phi_s, phi_c, phi_lo)
     r = w - a_dt * xw * mu1
     qa = 1.0 + rate_terms * a_dt * q
     qb = rate_terms * 2.5 * phi_c * a_dt * math.sqrt(q * xw)
     s = 2.0 * r / (qb + math.sqrt(qb * qb + 4.0 * qa * r)) if r > 0.0 else 0.5 * top
-    return False, min(max(s, 1e-3 * top), top), 0.0, top
+    return SEARCHING, min(max(s, 1e-3 * top), top), top
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _probe_start(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0, rate_terms,
+                 phi_max, shear_per_v, relax_dt):
+    """``(state, s0, lo, hi)`` of an entry :func:`_coupled_start` left to :data:`PROBE`:
+    :data:`SEARCHING` from the midpoint of the bracket of :func:`_root_below` where it finds
+    one, else :data:`AT_REST`."""
+    found, lo, hi = _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
+                                i0, rate_terms, phi_max, shear_per_v, relax_dt)
+    if found:
+        return SEARCHING, 0.5 * (lo + hi), lo, hi
+    return AT_REST, 0.0, 0.0, 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -151,10 +164,14 @@ def _coupled_solve(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, 
                    rate_terms, phi_max, shear_per_v, relax_dt):
     """(v, φ) of :func:`coupled_mu_iv_speed`: the speed and the relaxed φ^s of the last
     evaluation (φ^s where the grains stay at rest)."""
-    at_rest, s, lo, hi = _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c,
-                                        phi_lo, mu1, mu2 - mu1, i0, rate_terms, phi_max,
-                                        shear_per_v, relax_dt)
-    if at_rest:
+    state, s, hi = _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo,
+                                  mu1, rate_terms)
+    lo = 0.0
+    if state == PROBE:
+        state, s, lo, hi = _probe_start(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo,
+                                        mu1, mu2 - mu1, i0, rate_terms, phi_max, shear_per_v,
+                                        relax_dt)
+    if state == AT_REST:
         return 0.0, phi_s
     phi = phi_s
     for _ in range(MAX_NEWTON_STEPS):
@@ -177,28 +194,33 @@ def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_
     of all of them at a time (the scalar solve is a chain of square roots, divisions and an
     exponential that one cell at a time leaves the processor waiting on); the entries still
     unconverged are redone by the scalar solve. ``s``, ``lo``, ``hi``, ``state``: scratch of
-    at least ``count`` entries (state 0 searching, 1 at rest, 2 converged)."""
+    at least ``count`` entries (``state``: :data:`SEARCHING`, :data:`AT_REST`, :data:`CONVERGED`;
+    :data:`PROBE` between the two first passes)."""
     dmu = mu2 - mu1
     for k in range(count):
-        at_rest, s[k], lo[k], hi[k] = _coupled_start(
-            w[k], a_dt[k], load[k], e1[k], k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k],
-            phi_s[k], phi_c, phi_lo, mu1, dmu, i0, rate_terms, phi_max, shear_per_v[k],
-            relax_dt)
+        state[k], s[k], hi[k] = _coupled_start(w[k], a_dt[k], load[k], e1[k],
+                                               k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k],
+                                               phi_s[k], phi_c, phi_lo, mu1, rate_terms)
+        lo[k] = 0.0
         out_phi[k] = phi_s[k]
-        state[k] = 1.0 if at_rest else 0.0
+    for k in range(count):  # the few entries under the test of rest that may still move
+        if state[k] == PROBE:
+            state[k], s[k], lo[k], hi[k] = _probe_start(
+                w[k], a_dt[k], load[k], e1[k], k3, k2q[k], q[k], phi_s[k], phi_c, phi_lo,
+                mu1, dmu, i0, rate_terms, phi_max, shear_per_v[k], relax_dt)
     for _ in range(COUPLED_BATCH_STEPS):
         for k in range(count):
-            if state[k] == 0.0:
+            if state[k] == SEARCHING:
                 s[k], lo[k], hi[k], done, out_phi[k] = _coupled_newton(
                     s[k], lo[k], hi[k], w[k], a_dt[k], load[k], e1[k], k3, k2q[k], q[k],
                     phi_s[k], phi_c, phi_lo, mu1, dmu, i0, rate_terms, phi_max,
                     shear_per_v[k], relax_dt)
                 if done:
-                    state[k] = 2.0
+                    state[k] = CONVERGED
     for k in range(count):
-        if state[k] == 1.0:
+        if state[k] == AT_REST:
             out[k] = 0.0
-        elif state[k] == 2.0:
+        elif state[k] == CONVERGED:
             out[k] = min(s[k] * s[k], w[k])
         else:
             out[k], out_phi[k] = _coupled_solve(w[k], a_dt[k], load[k], e1[k],
