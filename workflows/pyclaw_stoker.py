@@ -68,6 +68,9 @@ SIZES = (250, 500, 1000, 2000, 4000, 7000, 10000, 20000)
 # θ = 2 is the cheapest on Stoker but loses the dry front (Ritter runs), θ = 1.5 keeps it.
 # "ldcu": numerics.flux = low_dissipation_central_upwind (Kurganov & Lin 2007).
 CU, LDCU = "central_upwind", "low_dissipation_central_upwind"
+# graflow_cr0.5_th2.0 is the single-medium default since numerics.courant / limiter_theta became
+# 'auto' (2026-12-24); graflow_default_cr0.4_th1.3 keeps the name of the default before it, as
+# the commands and results of 2026-12-21 and 2026-12-24 (docs/numerics.md) use it
 GRAFLOW = {"graflow_default_cr0.4_th1.3": (0.4, 1.3, CU),
            "graflow_plain_cr0.5_th1.3": (0.5, 1.3, CU),
            "graflow_cr0.5_th2.0": (0.5, 2.0, CU), "graflow_cr0.499_th2.0": (0.499, 2.0, CU),
