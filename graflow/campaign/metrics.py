@@ -238,6 +238,15 @@ def conservation_rows(case_name: str, run: str, ds: xr.Dataset) -> list[dict]:
     return rows
 
 
+def _pore_pressure_note(name: str, value: float) -> str:
+    """What a ratio of :func:`pore_pressure_rows` means, for its value."""
+    if name == "excess_pore_pressure_ratio":
+        return "≤ 1: at most liquefied" + (" (liquefied)" if value >= 1.0 else "")
+    if value > 1.0:
+        return "above 1: the suction of dilation more than doubles the bed load"
+    return "below 1: the suction adds less than the buoyant weight to the bed load"
+
+
 def pore_pressure_rows(case_name: str, run: str, ds: xr.Dataset) -> list[dict]:
     """The largest excess pore pressure relative to the buoyant overburden at the bed, over
     every output time and every cell with a mixture: the overburden is
@@ -252,9 +261,7 @@ def pore_pressure_rows(case_name: str, run: str, ds: xr.Dataset) -> list[dict]:
     load = pc + pe
     present = load > 0.0
     rows = []
-    for name, sign, note in (("excess_pore_pressure_ratio", 1.0, "≤ 1: at most liquefied"),
-                             ("suction_ratio", -1.0,
-                              "> 1: the suction of dilation more than doubles the bed load")):
+    for name, sign in (("excess_pore_pressure_ratio", 1.0), ("suction_ratio", -1.0)):
         ratio = np.where(present, sign * pe / np.where(present, load, 1.0), 0.0)
         if not present.any():
             rows.append(row(case_name, run, "pore_pressure", name, "n/a", detail="no mixture"))
@@ -264,7 +271,7 @@ def pore_pressure_rows(case_name: str, run: str, ds: xr.Dataset) -> list[dict]:
         where = (f"t = {float(ds['time'].values[k]) if 'time' in ds else k:.4g}, "
                  f"x = {float(ds['x'].values[j]):.4g} m")
         rows.append(row(case_name, run, "pore_pressure", name, "ok", value=value, units="1",
-                        detail=f"largest at {where}; {note}"))
+                        detail=f"largest at {where}; {_pore_pressure_note(name, value)}"))
     return rows
 
 

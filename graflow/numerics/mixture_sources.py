@@ -209,7 +209,10 @@ def _extra_load(e, gc, kappa, p):
 def bed_pressure(e, gc, kappa, u_wall, p):
     """(p_c, tanψ, p_e, p_extra) of the cell state ``e`` (graflow.physics.dilatancy.
     contact_pressure on the shear thickness, with the extra load of :func:`_extra_load`);
-    the mixture must be thicker than 0."""
+    the mixture must be thicker than 0. Where the mixture does not dilate
+    (:func:`dilatancy_active`: dilatancy off, or a film thinner than a grain) p_e = 0 and
+    p_c = P0 + p_extra, the load its friction takes (:func:`buoyant_weight`), so that the
+    pressures written out are those the step used."""
     hg, hs, hw = e[HG], e[HS], e[HW]
     hm = hs + hw
     us = _vel(hs, e[QS]) - u_wall
@@ -217,7 +220,7 @@ def bed_pressure(e, gc, kappa, u_wall, p):
     pc, tp, pe = contact_pressure(hm, shear_thickness(hm, hg, p.diameter), hs / hm, us,
                                   p_extra, p.rho_s, p.rho_f, gc, p.eta, p.diameter,
                                   p.phi_c, p.phi_lo, p.k2, p.k3, p.k4,
-                                  p.dilatancy > 0.5)
+                                  dilatancy_active(e, p))
     return pc, tp, pe, p_extra
 
 

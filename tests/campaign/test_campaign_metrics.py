@@ -149,3 +149,11 @@ def test_pore_pressure_rows_give_the_largest_ratios_to_the_overburden():
     assert rows["excess_pore_pressure_ratio"]["value"] == 0.4
     assert rows["suction_ratio"]["value"] == 2.5
     assert "x = 0.2 m" in rows["suction_ratio"]["detail"]
+    # the note says which side of 1 the value is on (2.5: the suction more than doubles the
+    # load), not a fixed text
+    assert "above 1" in rows["suction_ratio"]["detail"]
+    weak = xr.Dataset({"basal_particle_pressure": (("time", "x"), np.array([[150.0]])),
+                       "basal_excess_pore_pressure": (("time", "x"), np.array([[-50.0]]))},
+                      coords={"time": [0.5], "x": [0.0]})
+    row = {r["metric"]: r for r in pore_pressure_rows("c", "r", weak)}["suction_ratio"]
+    assert row["value"] == 0.5 and "below 1" in row["detail"]
