@@ -170,7 +170,8 @@ _ROWS: list[VariableSpec] = [
                  symbol="p_e",
                  description="excess over hydrostatic of the pore fluid pressure at the bed "
                              "(Eq. 80): negative where the mixture dilates, positive where "
-                             "it compacts; 0 without mixture or without dilatancy"),
+                             "it compacts; 0 without mixture, without dilatancy, or in a "
+                             "mixture not thicker than a grain (which does not dilate)"),
     VariableSpec("basal_particle_pressure", "Pa", "basal particle pressure", TX,
                  symbol="p_b^p",
                  description="pressure carried by the mixture grains at the bed, Eq. 80: "
