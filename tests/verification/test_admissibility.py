@@ -13,8 +13,9 @@ from hypothesis import strategies as st
 
 from graflow.numerics import mixture_params as P
 from graflow.numerics.mixture_sources import (bed_pressure, buoyant_weight, cap_packing,
-                                              dilatancy_relaxation, layer_friction,
-                                              mix_pure_layers, settle_dilute_mixture)
+                                              dilatancy_active, dilatancy_relaxation,
+                                              layer_friction, mix_pure_layers,
+                                              settle_dilute_mixture)
 from graflow.schemas import parse_scene
 from graflow.two_phase import parameters
 
@@ -70,9 +71,16 @@ def test_stiff_operator_keeps_the_state_admissible(hg, hf, hm, phi, ug, uf, us, 
         assert 0.0 <= e[4] / mixture <= phi_max * (1 + 1e-12), e
         pc, _, pe, p_extra = bed_pressure(e, GC, kappa, 0.0, p)
         assert pc >= 0.0
-        # the excess pore pressure at most liquefies: p_e ≤ P0 + p_extra (round-off 1e-12)
+        # the excess pore pressure at most liquefies: p_e ≤ P0 + p_extra (round-off 1e-12);
+        # a mixture that does not dilate (a film not thicker than a grain) has none, p_e = 0,
+        # also where the curvature lifts it off its bed (P0 + p_extra < 0)
         overburden = buoyant_weight(e, GC, p) + p_extra
-        assert pe <= overburden + 1e-12 * max(abs(overburden), 1.0)
+        if dilatancy_active(e, p):
+            assert pe <= overburden + 1e-12 * max(abs(overburden), 1.0)
+        else:
+            # (p_c = P0 + p_extra ≥ 0: P0 as h^m φ^s here, as h^s in buoyant_weight, an ulp)
+            assert pe == 0.0
+            assert abs(pc - max(overburden, 0.0)) <= 1e-12 * max(abs(overburden), 1.0)
 
 
 def test_run_of_a_dilating_and_a_compacting_column_stays_admissible():
