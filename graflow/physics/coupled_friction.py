@@ -27,6 +27,8 @@ MAX_NEWTON_STEPS = 60
 NEWTON_TOL = 1e-7
 # probes of :func:`_root_below` (v down to w/4096)
 ROOT_PROBES = 6
+#: what :func:`_coupled_start` says of an entry (the batch's ``state``)
+SEARCHING, AT_REST, CONVERGED, PROBE = 0.0, 1.0, 2.0, 3.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -46,13 +48,15 @@ def _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, 
 @borrowing_kernel  # a call, not inlined: the probes stay out of the batch's start loop
 def _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0, rate_terms,
                 phi_max, shear_per_v, relax_dt):
-    """``(found, lo, hi)``: a bracket lo < hi in s of a root of g in (0, √w] where the grains
-    would stop at the pressure of rest (g(0) = a_dt μ1 p_c(0) − w ≥ 0). Where the friction
-    falls with the speed (a loose, contracting mixture: the excess pore pressure of the motion
-    liquefies it) g can dip below 0 between g(0) ≥ 0 and g(√w) > 0: the moving grains then
-    have a speed that balances the step, and stopping them would make the stop depend on Δt
-    (the speed below which a creeping mixture stops grows with Δt). Probed at
-    v = w/4, w/16, …, w 4^-ROOT_PROBES (g > 0 at the probe above each)."""
+    """``(state, s0, lo, hi)`` of an entry :func:`_coupled_start` left to :data:`PROBE`, whose
+    grains would stop at the pressure of rest (g(0) = a_dt μ1 p_c(0) − w ≥ 0). Where the
+    friction falls with the speed (a loose, contracting mixture: the excess pore pressure of
+    the motion liquefies it) g can dip below 0 between g(0) ≥ 0 and g(√w) > 0: the moving
+    grains then have a speed that balances the step, and stopping them would make the stop
+    depend on Δt (the speed below which a creeping mixture stops grows with Δt). Probed at
+    v = w/4, w/16, …, w 4^-ROOT_PROBES: at the first probe with g < 0 (g > 0 at the one above)
+    :data:`SEARCHING` from the midpoint of that bracket (lo, hi) in s; with none
+    :data:`AT_REST`."""
     hi = math.sqrt(w)
     s = hi
     for _ in range(ROOT_PROBES):
@@ -60,20 +64,16 @@ def _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i
         g, _, _ = _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
                             i0, rate_terms, phi_max, shear_per_v, relax_dt)
         if g < 0.0:
-            return True, s, hi
+            return SEARCHING, 0.5 * (s + hi), s, hi
         hi = s
-    return False, 0.0, 0.0
-
-
-#: what :func:`_coupled_start` says of an entry (the batch's ``state``)
-SEARCHING, AT_REST, CONVERGED, PROBE = 0.0, 1.0, 2.0, 3.0
+    return AT_REST, 0.0, 0.0, 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, rate_terms):
     """``(state, s0, top)``: :data:`AT_REST` where the grains stay at rest (w ≤ a_dt μ1 p_c(0)
     with nothing to probe), :data:`PROBE` where the test of rest holds but a root may lie below
-    (:func:`_probe_start`: a contracting mixture, a < 0, with w > 0); else :data:`SEARCHING`
+    (:func:`_root_below`: a contracting mixture, a < 0, with w > 0); else :data:`SEARCHING`
     from the start s0 of the search in s = √v, the root of the fixed-load μ(Iv) quadratic at
     p_c(w) (an upper bound of the fixed-load root, as in graflow.physics.mixture.mu_iv_velocity),
     kept in [1e-3 √w, √w], with the bracket (0, top = √w). No call inside: the batch's loop
@@ -90,19 +90,6 @@ def _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, 
     qb = rate_terms * 2.5 * phi_c * a_dt * math.sqrt(q * xw)
     s = 2.0 * r / (qb + math.sqrt(qb * qb + 4.0 * qa * r)) if r > 0.0 else 0.5 * top
     return SEARCHING, min(max(s, 1e-3 * top), top), top
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _probe_start(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0, rate_terms,
-                 phi_max, shear_per_v, relax_dt):
-    """``(state, s0, lo, hi)`` of an entry :func:`_coupled_start` left to :data:`PROBE`:
-    :data:`SEARCHING` from the midpoint of the bracket of :func:`_root_below` where it finds
-    one, else :data:`AT_REST`."""
-    found, lo, hi = _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
-                                i0, rate_terms, phi_max, shear_per_v, relax_dt)
-    if found:
-        return SEARCHING, 0.5 * (lo + hi), lo, hi
-    return AT_REST, 0.0, 0.0, 0.0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -168,7 +155,7 @@ def _coupled_solve(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, 
                                   mu1, rate_terms)
     lo = 0.0
     if state == PROBE:
-        state, s, lo, hi = _probe_start(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo,
+        state, s, lo, hi = _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo,
                                         mu1, mu2 - mu1, i0, rate_terms, phi_max, shear_per_v,
                                         relax_dt)
     if state == AT_REST:
@@ -205,7 +192,7 @@ def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_
         out_phi[k] = phi_s[k]
     for k in range(count):  # the few entries under the test of rest that may still move
         if state[k] == PROBE:
-            state[k], s[k], lo[k], hi[k] = _probe_start(
+            state[k], s[k], lo[k], hi[k] = _root_below(
                 w[k], a_dt[k], load[k], e1[k], k3, k2q[k], q[k], phi_s[k], phi_c, phi_lo,
                 mu1, dmu, i0, rate_terms, phi_max, shear_per_v[k], relax_dt)
     for _ in range(COUPLED_BATCH_STEPS):
