@@ -33,7 +33,8 @@ from graflow.numerics.mixture_sources import (COULOMB, COUPLED, FIXED_LOAD, bed_
                                               buoyant_weight, cap_packing,
                                               dilatancy_relaxation, feedback_coefficients,
                                               friction_after_basal, friction_before_basal,
-                                              mass_transfer, mix_pure_layers, move_to_fraction,
+                                              fill_film_pores, mass_transfer, mix_pure_layers,
+                                              move_to_fraction,
                                               settle_dilute_mixture)
 from graflow.physics.coupled_friction import coupled_mu_iv_speeds
 from graflow.physics.friction import manning_coefficient
@@ -274,7 +275,8 @@ def _screen_euler_stage(e, j, code, neg_tol, bad, neg_value):
 @njit(cache=True, inline="always", error_model="numpy")
 def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, coupled):
     """The stiff source sequence over a1 Δt on the combined stage value e of cell j:
-    settling of a grain-free mixture, pore filling, φ^s ≤ φ_max, then the friction and drag
+    settling of a grain-free mixture, pore filling (of pure grains and of a sub-grain film),
+    φ^s ≤ φ_max, then the friction and drag
     (inter-layer Eqs. 48–49, 57–59; basal Eqs. 49/64, 86, 87; drag Eqs. 6–7) and the
     dilatancy relaxation (Eqs. 72–80). Manning's k is taken in the first stage and kept.
     A cell whose μ(Iv) basal friction is left to a batch solve is stored in the rows B_*
@@ -283,6 +285,7 @@ def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, cou
     h_min = p.h_min
     settle_dilute_mixture(e, p.phi_settle, p.phi_g)
     mix_pure_layers(e, p.phi_g)
+    fill_film_pores(e, p)
     cap_packing(e, p)
     p_b = buoyant_weight(e, gc, p)
     if a0 == 0.0 and manning:  # Manning's k from the first stage, kept

@@ -1,7 +1,7 @@
 """Admissibility of the two-phase state after every stiff sub-step (issue 11): on random cell
-states, the stiff operator of a stage (settling, pore filling, the φ_max cap, friction with the
-drag and the contact pressure at the new speed, the dilatancy relaxation; the sequence of
-numerics.mixture_stepper.update_stack) keeps every thickness ≥ 0, 0 ≤ φ^s ≤ φ_max where a
+states, the stiff operator of a stage (settling, pore filling of grains and of films, the φ_max
+cap, friction with the drag and the contact pressure at the new speed, the dilatancy
+relaxation; the sequence of numerics.mixture_stepper.update_stack) keeps every thickness ≥ 0, 0 ≤ φ^s ≤ φ_max where a
 mixture is present, the effective stress p_c ≥ 0 with p_e ≤ the buoyant overburden, and each
 phase's volume to round-off; and a run of random states keeps them at every output time."""
 
@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from graflow.numerics import mixture_params as P
 from graflow.numerics.mixture_sources import (bed_pressure, buoyant_weight, cap_packing,
                                               dilatancy_active, dilatancy_relaxation,
-                                              layer_friction, mix_pure_layers,
+                                              fill_film_pores, layer_friction, mix_pure_layers,
                                               settle_dilute_mixture)
 from graflow.schemas import parse_scene
 from graflow.two_phase import parameters
@@ -57,6 +57,7 @@ def test_stiff_operator_keeps_the_state_admissible(hg, hf, hm, phi, ug, uf, us, 
     grains0, fluid0 = _volumes(e, phi_g)
     settle_dilute_mixture(e, p[P.PHI_SETTLE], phi_g)
     mix_pure_layers(e, phi_g)
+    fill_film_pores(e, p)
     cap_packing(e, p)
     layer_friction(e, dt, GC, kappa, buoyant_weight(e, GC, p), 0.0, 0.0, 0.0, p)
     dilatancy_relaxation(e, dt, GC, kappa, 0.0, p)
