@@ -201,21 +201,29 @@ def fill_film_pores(e, p):
     """A mixture film looser than the grains above it fills with them (graflow's closure,
     docs/two-phase.md Section 5e): where pure grains lie on a mixture whose pore fluid, at
     their packing φ^g, would make a layer no thicker than one grain diameter d (and h_min),
-    and whose φ^s is below φ^g, grains of the layer come down into it until φ^s = φ^g
-    (:func:`move_to_fraction`: grains at the grain layer's velocity; if the layer holds too
-    few, the film's excess fluid goes up as free fluid, as in :func:`mix_pure_layers`).
+    and whose φ^s is below φ^g, grains of the layer come down into it, at the layer's
+    velocity, until φ^s = φ^g or the layer is used up (a vanishing grain layer changes the
+    film by a vanishing amount; no fluid is expelled).
 
     Such a film has no skeleton of its own (it does not dilate, :func:`dilatancy_active`):
     it is the wetted base of the grain layer, and nothing else would bring its φ^s back once
     the divergence part of the transfer (:func:`mass_transfer`) has diluted it; that drift
     made the run-out of a coarse immersed collapse depend on Δt. The bound is on the filled
     film, so a film this rule fills stays thinner than a grain (no switching between this
-    rule and the dilatancy relaxation from one stage to the next). Both phases conserved."""
-    hs, hw = e[HS], e[HW]
+    rule and the dilatancy relaxation from one stage to the next). Both phases and the
+    momentum are conserved."""
+    hg, hs, hw = e[HG], e[HS], e[HW]
     phi_g = p.phi_g
-    if (e[HG] > 0.0 and hs > 0.0 and hw > 0.0 and hs < phi_g * (hs + hw)
+    if (hg > 0.0 and hs > 0.0 and hw > 0.0 and hs < phi_g * (hs + hw)
             and hw <= (1.0 - phi_g) * max(p.h_min, p.diameter)):
-        move_to_fraction(e, phi_g, phi_g)
+        held = phi_g * hg
+        ds = min(phi_g * hw / (1.0 - phi_g) - hs, held)
+        ug = _vel(hg, e[QG])
+        e[HG] = hg - ds / phi_g if ds < held else 0.0
+        e[QG] = e[HG] * ug
+        e[HS] = hs + ds
+        e[QS] += ds * ug
+
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _extra_load(e, gc, kappa, p):

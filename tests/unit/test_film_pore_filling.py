@@ -63,14 +63,18 @@ def test_a_loose_film_under_grains_fills_to_their_packing():
     assert e[4] + e[6] <= D and not dilatancy_active(e, p)
 
 
-def test_too_few_grains_above_leave_the_excess_fluid_on_top():
+@pytest.mark.parametrize("hg", [1e-4, 1e-9, 1e-15])
+def test_too_few_grains_above_all_come_down_and_the_film_keeps_its_fluid(hg):
+    # a vanishing grain layer changes the film by a vanishing amount (issue 11, continuity):
+    # no fluid is expelled to make up for the grains that are not there
     p = _params()
-    e = _state(hg=1e-4, hm=2.5e-3, phi=0.1)
+    e = _state(hg=hg, hm=2.5e-3, phi=0.1)
+    e0 = e.copy()
     before = _grains_fluid_momentum(e)
     fill_film_pores(e, p)
     assert e[0] == 0.0  # every grain of the layer came down
-    assert e[4] / (e[4] + e[6]) == pytest.approx(PHI_G, rel=1e-13)
-    assert e[2] > 0.0  # the fluid the grains could not hold is free fluid (as mix_pure_layers)
+    assert e[2] == 0.0 and e[6] == e0[6]  # the fluid stays in the film
+    assert e[4] == pytest.approx(e0[4] + PHI_G * hg, rel=1e-14)
     for a, b in zip(before, _grains_fluid_momentum(e)):
         assert abs(a - b) <= 1e-15 * max(abs(a), 1e-3)
 
