@@ -8,8 +8,8 @@
 - then, on the combined value of the stage, over a1·Δt (the stiff part):
   :func:`settle_dilute_mixture` and :func:`mix_pure_layers` (a grain-free mixture settles;
   pure fluid meeting pure grains fills their pores — the open point of model-notes: a rule
-  that conserves each phase), :func:`fill_film_pores` (a sub-grain film under pure grains
-  takes their packing), :func:`cap_packing` (φ^s ≤ φ_max), :func:`layer_friction`
+  that conserves each phase), :func:`fill_film_pores` (a sub-grain film looser than the
+  grains above fills with them), :func:`cap_packing` (φ^s ≤ φ_max), :func:`layer_friction`
   (inter-layer friction, Eqs. 48–49 with μ^i from Eq. 84 and 57–59; basal friction, Eq. 49/64
   with μ(Iv) Eq. 86 or Coulomb, with the contact pressure at the new speed where the mixture
   dilates; Manning Eq. 87; the pure layers as in the single-medium paths; the coupled stopping
@@ -195,41 +195,34 @@ def move_to_fraction(e, phi1, phi_g):
             e[QF] += df * uw
 
 
+
 @borrowing_kernel
 def fill_film_pores(e, p):
-    """A mixture film under pure grains takes their packing φ^g (graflow's closure,
-    docs/two-phase.md Section 5e), where its pore fluid, at φ^g, makes a layer no thicker than
-    one grain diameter d (and h_min): a looser film takes grains from the layer above, at the
-    layer's velocity, until φ^s = φ^g or the layer is used up (a vanishing grain layer changes
-    the film by a vanishing amount; no fluid is expelled); a denser one gives its excess
-    grains, at its own velocity, to a grain layer thicker than h_min.
+    """A mixture film looser than the grains above it fills with them (graflow's closure,
+    docs/two-phase.md Section 5e): where pure grains lie on a mixture whose pore fluid, at
+    their packing φ^g, would make a layer no thicker than one grain diameter d (and h_min),
+    and whose φ^s is below φ^g, grains of the layer come down into it, at the layer's
+    velocity, until φ^s = φ^g or the layer is used up (a vanishing grain layer changes the
+    film by a vanishing amount; no fluid is expelled).
 
     Such a film has no skeleton of its own (it does not dilate, :func:`dilatancy_active`):
     it is the wetted base of the grain layer, and nothing else would bring its φ^s back once
-    the divergence part of the transfer (:func:`mass_transfer`) has moved it; that drift
-    made the run-out of a coarse immersed collapse depend on Δt. The bound is on the film at
-    φ^g, so a film this rule sets stays thinner than a grain (no switching between this rule
-    and the dilatancy relaxation from one stage to the next). Both phases and the momentum
-    are conserved."""
+    the divergence part of the transfer (:func:`mass_transfer`) has diluted it; that drift
+    made the run-out of a coarse immersed collapse depend on Δt. The bound is on the filled
+    film, so a film this rule fills stays thinner than a grain (no switching between this
+    rule and the dilatancy relaxation from one stage to the next). Both phases and the
+    momentum are conserved."""
     hg, hs, hw = e[HG], e[HS], e[HW]
     phi_g = p.phi_g
-    if hg <= 0.0 or hs <= 0.0 or hw <= 0.0 or hw > (1.0 - phi_g) * max(p.h_min, p.diameter):
-        return
-    ds = phi_g * hw / (1.0 - phi_g) - hs  # grains the film needs (< 0: holds too many)
-    if ds > 0.0:
+    if (hg > 0.0 and hs > 0.0 and hw > 0.0 and hs < phi_g * (hs + hw)
+            and hw <= (1.0 - phi_g) * max(p.h_min, p.diameter)):
         held = phi_g * hg
-        ds = min(ds, held)
+        ds = min(phi_g * hw / (1.0 - phi_g) - hs, held)
         ug = _vel(hg, e[QG])
         e[HG] = hg - ds / phi_g if ds < held else 0.0
         e[QG] = e[HG] * ug
         e[HS] = hs + ds
         e[QS] += ds * ug
-    elif ds < 0.0 and hg > p.h_min:
-        us = _vel(hs, e[QS])
-        e[HS] = hs + ds
-        e[QS] = e[HS] * us
-        e[HG] = hg - ds / phi_g
-        e[QG] -= ds / phi_g * us
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -1,12 +1,12 @@
-"""A sub-grain mixture film under pure grains takes their packing (graflow's closure 5e,
+"""A sub-grain mixture film under pure grains fills with them (graflow's closure 5e,
 docs/two-phase.md; graflow.numerics.mixture_sources.fill_film_pores).
 
 Without it the divergence part of the transfer diluted the film at the tip of a coarse
 immersed collapse (φ^s 0.07–0.5 under grains packed at 0.6) by an amount that grew with Δt,
 and nothing brought it back (a film thinner than a grain does not dilate): the grain front
 of he-2022-immersed-coarse at t = 1 s was 0.757 / 0.763 / 0.777 m at Courant 0.4 / 0.1 /
-0.0125 (10 cells). With the rule it is 0.779 m at all three (the test at the end of this
-file)."""
+0.0125 (10 cells). With the rule it is 0.779 / 0.781 / 0.781 m (the regression test at the
+end of this file)."""
 
 import copy
 import importlib.util
@@ -79,23 +79,8 @@ def test_too_few_grains_above_all_come_down_and_the_film_keeps_its_fluid(hg):
         assert abs(a - b) <= 1e-15 * max(abs(a), 1e-3)
 
 
-def test_a_denser_film_gives_its_excess_grains_to_the_layer_above():
-    p = _params()
-    e = _state(hg=5e-3, hm=2e-3, phi=0.66)
-    before = _grains_fluid_momentum(e)
-    fill_film_pores(e, p)
-    assert e[4] / (e[4] + e[6]) == pytest.approx(PHI_G, rel=1e-14)
-    assert e[6] == pytest.approx(2e-3 * 0.34, rel=1e-14)  # the film keeps its fluid
-    # the grains go up at the film grains' speed, 0.1 m/s
-    moved = 2e-3 * 0.66 - e[4]
-    assert e[1] == pytest.approx(5e-3 * 0.8 + moved / PHI_G * 0.1, rel=1e-13)
-    for a, b in zip(before, _grains_fluid_momentum(e)):
-        assert abs(a - b) <= 1e-15 * max(abs(a), 1e-3)
-
-
 @pytest.mark.parametrize("case", [
-    {"hg": 5e-5, "hm": 2e-3, "phi": 0.66},  # denser, but no grain layer thicker than h_min
-    {"hg": 5e-3, "hm": 2e-3, "phi": PHI_G},  # at the packing of the grains above
+    {"hg": 5e-3, "hm": 2e-3, "phi": 0.65},  # a film at least as dense as the grains above
     {"hg": 0.0, "hm": 2e-3, "phi": 0.2},  # no grains above
     {"hg": 5e-3, "hm": 4e-3, "phi": 0.2},  # filled, its fluid would be thicker than a grain
     {"hg": 5e-3, "hm": 0.02, "phi": 0.4},  # a dilating mixture (dilatancy governs it)

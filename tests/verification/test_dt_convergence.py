@@ -67,7 +67,7 @@ def test_two_phase_column_converges_in_dt(col, report):
             assert order >= 0.9, (key, errors, order)
         # Courant 0.2 is closer to the converged answer than N is to 2N at Courant 0.4
         assert dist[0.2][key] < grid[key], (key, dist[0.2][key], grid[key])
-        # and so is Courant 0.4, the default (the criterion; measured 0.0014–0.97 of
+        # and so is Courant 0.4, the default (the criterion; measured 0.0015–0.50 of
         # the grid distance, docs/two-phase.md, Section 6)
         assert dist[0.4][key] < grid[key], (key, dist[0.4][key], grid[key])
     for key in ("grains_front", "fluid_front"):
