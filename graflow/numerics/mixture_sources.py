@@ -195,7 +195,6 @@ def move_to_fraction(e, phi1, phi_g):
             e[QF] += df * uw
 
 
-
 @borrowing_kernel
 def fill_film_pores(e, p):
     """A mixture film looser than the grains above it fills with them (graflow's closure,
