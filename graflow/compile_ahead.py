@@ -4,14 +4,26 @@ numba compiles one kernel at a time, in one process, and the two-phase path's ce
 (``mixture_stepper.update_stack`` with the kernels below it: the friction batches, the
 coupled μ(Iv) solve, the mass transfer) is about half of a cold first run. Where the cache
 holds no ``advance_stack`` for the run's records and the machine has two cores or more,
-:func:`compile_two_phase_ahead` has a helper process compile ``update_stack`` for the run's
-argument types (it writes numba's cache, as any run does) while this process compiles the
-face fluxes (``mixture_stepper._stage`` and below); it then waits for the helper, and the
-time loop's own compile loads ``update_stack`` from the cache instead of compiling it. The
-numbers are the same: the same code compiled for the same types (the cache entry is the one
-this process would have written). If the helper fails or takes longer than ``timeout``, the
-time loop compiles ``update_stack`` itself, as without this module. ``GRAFLOW_COMPILE_AHEAD=0``
-turns it off.
+:func:`compile_two_phase_ahead` splits that compile between two processes:
+
+* a helper process (``python -c`` :data:`HELPER`, the same graflow on ``PYTHONPATH``)
+  compiles ``update_stack`` for the run's argument types and writes numba's cache, as any
+  run does;
+* meanwhile this process compiles the largest kernel below ``update_stack``, the coupled
+  μ(Iv) solve of the friction batch (:func:`parent_compiles`), then the face fluxes
+  (``mixture_stepper._stage`` and below) and the gauge kernels. When the helper's typing
+  reaches the coupled solve it waits until this process has written it (the helper's
+  standard input closes: :func:`_load_when_ready`) and loads it from the cache.
+
+This process then waits for the helper, and the time loop's own compile loads
+``update_stack`` from the cache. Which kernels go where was measured (docs/contributing.md,
+"Two cores for a first two-phase run"): each process should take about as long as the other.
+The numbers are the same: the same code compiled for the same types (each cache entry is
+the one a serial compile would have written). If the helper fails or takes longer than
+``timeout``, the time loop compiles ``update_stack`` itself, as without this module; if this
+process cannot compile the coupled solve, the helper compiles it. ``GRAFLOW_COMPILE_AHEAD=0``
+turns it off. The helper reports what it loaded and how long it took
+(:data:`LAST_HELPER_REPORT`).
 
 :func:`is_cached` tells whether numba's on-disk cache holds an entry a process can load,
 without compiling or loading it (graflow.kernel_cache builds the "compiling kernels" notice
@@ -20,21 +32,40 @@ on it).
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
-#: the helper: the run's scene on stdin (JSON), compiles update_stack for its records
+#: the helper: the run's scene on the first line of stdin (JSON); compiles update_stack for
+#: its records, what this process compiles loaded once stdin closes (:func:`_load_when_ready`)
 HELPER = r"""
-import sys
+import json, sys, time
+t0 = time.perf_counter()
 from graflow.schemas import Scene
 from graflow.two_phase import TwoPhaseStepper
-from graflow.compile_ahead import stack_update_signature
+from graflow.compile_ahead import stack_update_signature, parent_compiles, _load_when_ready
 from graflow.numerics import mixture_stepper as ms
-ms.update_stack.compile(stack_update_signature(TwoPhaseStepper(Scene.from_json(sys.stdin.read()))))
+stepper = TwoPhaseStepper(Scene.from_json(sys.stdin.readline()))
+theirs = [kernel for kernel, _ in parent_compiles(stepper)]
+waited = _load_when_ready(sys.stdin, theirs)
+t1 = time.perf_counter()
+ms.update_stack.compile(stack_update_signature(stepper))
+print(json.dumps({"loaded": [k.py_func.__name__ for k in theirs
+                             if sum(k.stats.cache_hits.values())],
+                  "start_s": round(t1 - t0, 2), "compile_s": round(time.perf_counter() - t1, 2),
+                  "waited_s": round(sum(waited), 2)}))
 """
+
+#: what the last helper printed, or None: ``loaded`` (what of :func:`parent_compiles` it
+#: loaded from the cache), ``start_s`` (its imports and set-up), ``compile_s``
+#: (update_stack's compile, waiting included) and ``waited_s`` (for this process), wall
+#: seconds, and
+#: ``parent_waited_s``: how long this process then waited for it; for tests and benchmarks
+LAST_HELPER_REPORT: dict | None = None
 
 
 def is_cached(kernel, leading=None) -> bool | None:
@@ -79,6 +110,47 @@ def stack_update_signature(stepper) -> tuple:
             typeof(sch), typeof(p))
 
 
+def parent_compiles(stepper) -> list[tuple]:
+    """``(dispatcher, argument types)`` of what this process compiles while the helper types
+    ``update_stack``: the coupled μ(Iv) solve of the friction batch
+    (``physics.coupled_friction.coupled_mu_iv_speeds``, the largest kernel below
+    ``update_stack``), for the types ``mixture_stepper._coupled_batch`` calls it with: eight
+    rows of the batch scratch ``kf``, nine floats, six rows, the count. Chosen by measurement
+    (module notes): with the whole coupled batch, or both batch kernels, this process took
+    longer than the helper, which then waited."""
+    from numba import float64, int64, typeof
+
+    from graflow.physics.coupled_friction import coupled_mu_iv_speeds
+
+    row = typeof(stepper.records[0].kf[0])
+    return [(coupled_mu_iv_speeds, (row,) * 8 + (float64,) * 9 + (row,) * 6 + (int64,))]
+
+
+def _load_when_ready(stream, kernels) -> list[float]:
+    """In the helper: make the first cache lookup of any of ``kernels`` wait until
+    ``stream`` (the parent's pipe) closes, so that it finds the entries the parent compiled
+    meanwhile; returns the list that receives the seconds waited. Without numba's cache
+    internals (another numba) nothing waits and the helper compiles them itself."""
+    import time
+
+    waited: list[float] = []
+
+    def waiting(load):
+        def load_overload(sig, target_context):
+            if not waited:
+                t0 = time.perf_counter()
+                stream.read()  # blocks until the parent closes the pipe
+                waited.append(time.perf_counter() - t0)
+            return load(sig, target_context)
+        return load_overload
+
+    for kernel in kernels:
+        cache = getattr(kernel, "_cache", None)
+        if cache is not None and hasattr(cache, "load_overload"):
+            cache.load_overload = waiting(cache.load_overload)
+    return waited
+
+
 def _stage_signature(stepper) -> tuple:
     """The argument types ``advance_stack`` calls ``_stage`` with: the bed coefficients are
     None on a :class:`graflow.numerics.records.PlainStackBed` (mixture_stepper._stack_bed)."""
@@ -94,6 +166,19 @@ def _stage_signature(stepper) -> tuple:
         wb, var_idx = typeof(np.empty((2, 2))), typeof(np.empty(2, dtype=np.int64))
     return (typeof(stepper.U), typeof(w), typeof(bed), typeof(sch), typeof(p), wb, var_idx,
             int64)
+
+
+def _gauge_signatures(stepper) -> list[tuple]:
+    """``(dispatcher, argument types)`` of the gauge kernels ``advance_stack`` calls
+    (``mixture_stepper._sample``, ``_record_sample``): they do not depend on ``update_stack``,
+    so this process compiles them while it waits for the helper."""
+    from numba import float64, int64, typeof
+
+    from graflow.numerics import mixture_stepper as ms
+
+    g = stepper.records[4]
+    return [(ms._sample, (typeof(stepper.U), typeof(g.idx), typeof(g.wgt), typeof(g.s0))),
+            (ms._record_sample, (typeof(g), int64, float64))]
 
 
 def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
@@ -115,14 +200,24 @@ def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
         root = str(Path(__file__).resolve().parent.parent)  # the graflow this process runs
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(
             [root, *filter(None, [os.environ.get("PYTHONPATH")])]))
-        with tempfile.TemporaryFile("w+") as err:
+        with tempfile.TemporaryFile("w+") as err, tempfile.TemporaryFile("w+") as out:
             helper = subprocess.Popen([sys.executable, "-c", HELPER], stdin=subprocess.PIPE,
-                                      stdout=subprocess.DEVNULL, stderr=err, env=env,
-                                      text=True)
+                                      stdout=out, stderr=err, env=env, text=True)
             try:
-                helper.stdin.write(stepper.scene.to_json())
-                helper.stdin.close()
+                try:
+                    helper.stdin.write(stepper.scene.to_json() + "\n")
+                    helper.stdin.flush()
+                    for kernel, sig in parent_compiles(stepper):  # while the helper types
+                        kernel.compile(sig)                          # update_stack
+                finally:
+                    try:
+                        helper.stdin.close()  # the helper loads what is cached and goes on
+                    except BrokenPipeError:  # a helper that is gone: its exit code tells
+                        pass
                 ms._stage.compile(_stage_signature(stepper))  # meanwhile, the face fluxes
+                for kernel, sig in _gauge_signatures(stepper):  # and the gauges
+                    kernel.compile(sig)
+                t_wait = time.perf_counter()
                 try:
                     code = helper.wait(timeout=timeout)
                 except subprocess.TimeoutExpired:
@@ -131,6 +226,13 @@ def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
                     err.seek(0)
                     last = err.read().strip().splitlines()[-1:]
                     return f"serial: the helper failed (exit {code}: {' '.join(last)})"
+                global LAST_HELPER_REPORT
+                out.seek(0)
+                lines = out.read().strip().splitlines()
+                LAST_HELPER_REPORT = json.loads(lines[-1]) if lines else None
+                if LAST_HELPER_REPORT is not None:  # this process's wait for the helper
+                    LAST_HELPER_REPORT["parent_waited_s"] = round(time.perf_counter() - t_wait,
+                                                                  2)
                 return "parallel"
             finally:
                 if helper.poll() is None:

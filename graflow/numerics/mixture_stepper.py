@@ -476,7 +476,7 @@ def _stage(U, w, bed, sch, p, wb, var_idx, n_var):
     return a
 
 
-@borrowing_kernel
+@njit(cache=True, inline="always", error_model="numpy")
 def _first_stage(U, w, bed, sch, p, dt):
     """The first forward-Euler stage into U1, redone with the same fluxes over Δt/2, at most
     max_step_halvings times, while it goes negative (as graflow.numerics.stepper); returns
@@ -490,7 +490,7 @@ def _first_stage(U, w, bed, sch, p, dt):
     return code, dt
 
 
-@borrowing_kernel
+@njit(cache=True, inline="always", error_model="numpy")
 def _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var):
     """The Runge–Kutta stages of one step from U, whose fluxes are in w.H, w.R (as
     :func:`graflow.numerics.stepper._stages`, Eq. 105); returns ``(code, dt, out)``, the

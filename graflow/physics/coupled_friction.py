@@ -4,7 +4,9 @@
 One cell's speed v ≥ 0 after the step solves v + a_dt F(v) = w, F(v) = μ(Iv) p_c(v)
 (:func:`coupled_mu_iv_speed`); :func:`coupled_mu_iv_speeds` solves it for many cells at once
 with the same arithmetic, so that the results agree bit for bit. Both are built from one
-start (:func:`_coupled_start`) and one safeguarded Newton step (:func:`_coupled_newton`).
+start (:func:`_coupled_start`), one residual (:func:`_residual`: inlined in the batch's
+Newton loop, a call, :func:`_residual_call`, elsewhere) and one safeguarded Newton step
+(:func:`_newton_update`).
 """
 
 import math
@@ -45,6 +47,16 @@ def _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, 
     return g, dg, phi
 
 
+@borrowing_kernel
+def _residual_call(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0,
+                   rate_terms, phi_max, shear_per_v, relax_dt):
+    """:func:`_residual` as a call: the scalar solve and the probes of rest, off the batch's
+    hot loop, share one compiled copy of it instead of an inlined copy each (compile time,
+    docs/contributing.md)."""
+    return _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0,
+                     rate_terms, phi_max, shear_per_v, relax_dt)
+
+
 @borrowing_kernel  # a call, not inlined: the probes stay out of the batch's start loop
 def _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i0, rate_terms,
                 phi_max, shear_per_v, relax_dt):
@@ -61,8 +73,8 @@ def _root_below(w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu, i
     s = hi
     for _ in range(ROOT_PROBES):
         s = 0.5 * s
-        g, _, _ = _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
-                            i0, rate_terms, phi_max, shear_per_v, relax_dt)
+        g, _, _ = _residual_call(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1,
+                                 dmu, i0, rate_terms, phi_max, shear_per_v, relax_dt)
         if g < 0.0:
             return SEARCHING, 0.5 * (s + hi), s, hi
         hi = s
@@ -93,22 +105,18 @@ def _coupled_start(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, 
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
-                    i0, rate_terms, phi_max, shear_per_v, relax_dt):
-    """One Newton step on g(s) = v + a_dt F(v) − w, safeguarded by bisection of the bracket
-    (lo, hi): ``(s, lo, hi, converged, φ)``, φ the φ^s of this evaluation; converged once a Newton step is at most
-    :data:`NEWTON_TOL` s (a bisection step 1e-14 s) or g = 0. A step that small is taken
-    without the bracket test: at the root the bracket's end can be s itself, and the step,
-    rounded, would then fall outside it and send the search into bisection. With ``relax_dt`` > 0 φ^s is that after the dilatancy
-    relaxation at the speed s² (:func:`graflow.physics.dilatancy._relaxed_at_speed`); dg/ds
-    leaves out dφ/ds."""
-    g, dg, phi = _residual(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, dmu,
-                           i0, rate_terms, phi_max, shear_per_v, relax_dt)
+def _newton_update(s, lo, hi, g, dg):
+    """One Newton step on g(s) = v + a_dt F(v) − w from ``g``, ``dg`` = g(s), dg/ds,
+    safeguarded by bisection of the bracket (lo, hi): ``(s, lo, hi, converged)``; converged
+    once a Newton step is at most :data:`NEWTON_TOL` s (a bisection step 1e-14 s) or g = 0.
+    A step that small is taken without the bracket test: at the root the bracket's end can be
+    s itself, and the step, rounded, would then fall outside it and send the search into
+    bisection."""
     if g == 0.0:
-        return s, lo, hi, True, phi
+        return s, lo, hi, True
     step = g / dg if dg > 0.0 else math.inf
     if abs(step) <= NEWTON_TOL * s:  # converged (the bracket may have shrunk onto s)
-        return s - step, lo, hi, True, phi
+        return s - step, lo, hi, True
     if g > 0.0:
         hi = s
     else:
@@ -117,7 +125,7 @@ def _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_
     newton = lo < s_new < hi
     if not newton:
         s_new = 0.5 * (lo + hi)
-    return s_new, lo, hi, abs(s_new - s) <= (NEWTON_TOL if newton else 1e-14) * s_new, phi
+    return s_new, lo, hi, abs(s_new - s) <= (NEWTON_TOL if newton else 1e-14) * s_new
 
 
 @borrowing_kernel
@@ -134,7 +142,7 @@ def coupled_mu_iv_speed(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, 
     With E ≫ P0/|A| (fine grains, dense) p_c grows with v and the friction acts as a stiff
     viscosity; lagging p_c by a step alternates stop and surge. Grains at rest stay at rest
     while w ≤ a_dt μ1 p_c(0). Otherwise the root in (0, w] is found in s = √v (smooth where
-    the √Iv term is not) by Newton safeguarded by bisection (:func:`_coupled_newton`) from
+    the √Iv term is not) by Newton safeguarded by bisection (:func:`_newton_update`) from
     :func:`_coupled_start`; where F falls with v (loose mixtures, liquefaction) a moving cell
     under the test of rest is kept moving if g has a root below √w (:func:`_root_below`),
     and the root found is one of the roots. ``rate_terms`` 0 drops the q v and √Iv terms (Coulomb friction
@@ -162,9 +170,10 @@ def _coupled_solve(w, a_dt, load, e1, a, k3, k2q, q, phi_s, phi_c, phi_lo, mu1, 
         return 0.0, phi_s
     phi = phi_s
     for _ in range(MAX_NEWTON_STEPS):
-        s, lo, hi, done, phi = _coupled_newton(s, lo, hi, w, a_dt, load, e1, k3, k2q, q,
-                                               phi_s, phi_c, phi_lo, mu1, mu2 - mu1, i0,
-                                               rate_terms, phi_max, shear_per_v, relax_dt)
+        g, dg, phi = _residual_call(s, w, a_dt, load, e1, k3, k2q, q, phi_s, phi_c, phi_lo,
+                                    mu1, mu2 - mu1, i0, rate_terms, phi_max, shear_per_v,
+                                    relax_dt)
+        s, lo, hi, done = _newton_update(s, lo, hi, g, dg)
         if done:
             break
     return min(s * s, w), phi  # s = √w squared may exceed w by an ulp
@@ -198,10 +207,10 @@ def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_
     for _ in range(COUPLED_BATCH_STEPS):
         for k in range(count):
             if state[k] == SEARCHING:
-                s[k], lo[k], hi[k], done, out_phi[k] = _coupled_newton(
-                    s[k], lo[k], hi[k], w[k], a_dt[k], load[k], e1[k], k3, k2q[k], q[k],
-                    phi_s[k], phi_c, phi_lo, mu1, dmu, i0, rate_terms, phi_max,
-                    shear_per_v[k], relax_dt)
+                g, dg, out_phi[k] = _residual(
+                    s[k], w[k], a_dt[k], load[k], e1[k], k3, k2q[k], q[k], phi_s[k], phi_c,
+                    phi_lo, mu1, dmu, i0, rate_terms, phi_max, shear_per_v[k], relax_dt)
+                s[k], lo[k], hi[k], done = _newton_update(s[k], lo[k], hi[k], g, dg)
                 if done:
                     state[k] = CONVERGED
     for k in range(count):

@@ -1,5 +1,6 @@
 """graflow.compile_ahead: a first two-phase run compiles update_stack in a helper process
-while it compiles the face fluxes itself (issue 17, item 3), and gets the same numbers.
+while it compiles the coupled μ(Iv) solve and the face fluxes itself (issue 17, item 3),
+and gets the same numbers.
 
 Each check runs in a fresh process with an empty numba cache (a warm cache has nothing to
 compile ahead). Process A compiles ahead and then steps; process B goes through every way of
@@ -27,6 +28,8 @@ st = TwoPhaseStepper(load_scene(sys.argv[1]))
 report = {}
 if sys.argv[2] == "ahead":
     report["first"] = ca.compile_two_phase_ahead(st)
+    report["helper"] = ca.LAST_HELPER_REPORT
+    report["parent_signatures"] = [len(k.signatures) for k, _ in ca.parent_compiles(st)]
 else:
     cpu_count = os.cpu_count
     os.cpu_count = lambda: 1
@@ -59,6 +62,12 @@ def test_compiling_ahead_gives_the_serial_compile_s_numbers(tmp_path):
     # A: the helper compiled update_stack, and the time loop loaded it from the cache
     assert ahead["first"] == "parallel", ahead
     assert ahead["update_stack_loaded"] == 1, ahead
+    # this process compiled the coupled μ(Iv) solve once, for the types the batch calls it
+    # with: the helper waited for it and loaded it from the cache (a signature in
+    # compile_ahead.parent_compiles that differed from the batch's call would have left the
+    # helper compiling its own, and this process a second signature)
+    assert ahead["parent_signatures"] == [1], ahead
+    assert ahead["helper"]["loaded"] == ["coupled_mu_iv_speeds"], ahead
     # B: no head start on one core; a failing helper is reported, and the run compiles
     # update_stack itself (no cache entry to load)
     assert serial["one_core"] == "one core", serial
