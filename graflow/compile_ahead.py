@@ -32,6 +32,7 @@ on it).
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import subprocess
@@ -181,10 +182,72 @@ def _gauge_signatures(stepper) -> list[tuple]:
             (ms._record_sample, (typeof(g), int64, float64))]
 
 
-def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
-    """Compile the two-phase kernels of ``stepper`` on two cores where they are not cached
-    (module notes); returns what was done: 'off', 'cached', 'one core', 'parallel', or
-    'serial: <reason>' (the time loop then compiles what is missing itself)."""
+class _Helper:
+    """A helper process (:data:`HELPER`) compiling ``update_stack`` for ``stepper``, with the
+    files its output and errors go to."""
+
+    def __init__(self, stepper):
+        root = str(Path(__file__).resolve().parent.parent)  # the graflow this process runs
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+            [root, *filter(None, [os.environ.get("PYTHONPATH")])]))
+        self.out, self.err = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
+        self.proc = subprocess.Popen([sys.executable, "-c", HELPER], stdin=subprocess.PIPE,
+                                     stdout=self.out, stderr=self.err, env=env, text=True)
+        self.proc.stdin.write(stepper.scene.to_json() + "\n")
+        self.proc.stdin.flush()
+
+    def release(self) -> None:
+        """Close the helper's standard input: it stops waiting for this process and loads
+        what is cached (or compiles it)."""
+        try:
+            self.proc.stdin.close()
+        except BrokenPipeError:  # a helper that is gone: its exit code tells
+            pass
+
+    def finish(self, timeout: float) -> str:
+        """Wait for the helper: 'parallel', or 'serial: <reason>'; keeps its report in
+        :data:`LAST_HELPER_REPORT`."""
+        global LAST_HELPER_REPORT
+        t_wait = time.perf_counter()
+        try:
+            code = self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return "serial: the helper took longer than its timeout"
+        if code != 0:
+            self.err.seek(0)
+            last = self.err.read().strip().splitlines()[-1:]
+            return f"serial: the helper failed (exit {code}: {' '.join(last)})"
+        self.out.seek(0)
+        lines = self.out.read().strip().splitlines()
+        LAST_HELPER_REPORT = json.loads(lines[-1]) if lines else None
+        if LAST_HELPER_REPORT is not None:  # this process's wait for the helper
+            LAST_HELPER_REPORT["parent_waited_s"] = round(time.perf_counter() - t_wait, 2)
+        return "parallel"
+
+    def close(self) -> None:
+        """Stop the helper if it still runs; drop its files."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+        self.out.close()
+        self.err.close()
+
+
+#: helpers started before their run (:func:`start_early`), by update_stack's signature
+_EARLY: dict[str, _Helper] = {}
+
+
+def _stop_early() -> None:
+    """At exit: stop the helpers started early whose run never came."""
+    while _EARLY:
+        _EARLY.popitem()[1].close()
+
+
+atexit.register(_stop_early)
+
+
+def _needs_ahead(stepper) -> str | None:
+    """Why ``stepper`` needs no helper ('off', 'cached', 'one core'), or None."""
     if os.environ.get("GRAFLOW_COMPILE_AHEAD", "1") == "0":
         return "off"
     from graflow.numerics import mixture_stepper as ms
@@ -193,50 +256,64 @@ def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
         return "cached"
     if (os.cpu_count() or 1) < 2:
         return "one core"
+    if is_cached(ms.update_stack, stack_update_signature(stepper)):
+        return "cached"
+    return None
+
+
+def start_early(scene) -> str:
+    """Start the helper for the two-phase ``scene`` now, ahead of its run: a campaign whose
+    first runs are of one medium (the dry Taylor-Noonan flume before the saturated one)
+    compiles those while the helper compiles ``update_stack``, coupled solve included (it
+    waits for nothing). The run's :func:`compile_two_phase_ahead` then compiles the face
+    fluxes and waits for this helper instead of starting one. Returns 'off', 'cached',
+    'one core', 'started', 'running' (one is already started for the same types) or
+    'not started: <reason>'."""
     try:
-        update_sig = stack_update_signature(stepper)
-        if is_cached(ms.update_stack, update_sig):
-            return "cached"
-        root = str(Path(__file__).resolve().parent.parent)  # the graflow this process runs
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-            [root, *filter(None, [os.environ.get("PYTHONPATH")])]))
-        with tempfile.TemporaryFile("w+") as err, tempfile.TemporaryFile("w+") as out:
-            helper = subprocess.Popen([sys.executable, "-c", HELPER], stdin=subprocess.PIPE,
-                                      stdout=out, stderr=err, env=env, text=True)
-            try:
+        from graflow.two_phase import TwoPhaseStepper
+
+        stepper = TwoPhaseStepper(scene)
+        why = _needs_ahead(stepper)
+        if why is not None:
+            return why
+        key = str(stack_update_signature(stepper))
+        if key in _EARLY:
+            return "running"
+        helper = _Helper(stepper)
+        helper.release()
+        _EARLY[key] = helper
+        return "started"
+    except Exception as exc:  # noqa: BLE001 - no head start: the run compiles as it would
+        return f"not started: {type(exc).__name__}: {exc}"
+
+
+def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
+    """Compile the two-phase kernels of ``stepper`` on two cores where they are not cached
+    (module notes); returns what was done: 'off', 'cached', 'one core', 'parallel',
+    'parallel, started early' (a helper of :func:`start_early` for the same types), or
+    'serial: <reason>' (the time loop then compiles what is missing itself)."""
+    from graflow.numerics import mixture_stepper as ms
+
+    try:
+        why = _needs_ahead(stepper)
+        if why is not None:
+            return why
+        early = _EARLY.pop(str(stack_update_signature(stepper)), None)
+        helper = early or _Helper(stepper)
+        try:
+            if early is None:
                 try:
-                    helper.stdin.write(stepper.scene.to_json() + "\n")
-                    helper.stdin.flush()
                     for kernel, sig in parent_compiles(stepper):  # while the helper types
                         kernel.compile(sig)                          # update_stack
                 finally:
-                    try:
-                        helper.stdin.close()  # the helper loads what is cached and goes on
-                    except BrokenPipeError:  # a helper that is gone: its exit code tells
-                        pass
-                ms._stage.compile(_stage_signature(stepper))  # meanwhile, the face fluxes
-                for kernel, sig in _gauge_signatures(stepper):  # and the gauges
-                    kernel.compile(sig)
-                t_wait = time.perf_counter()
-                try:
-                    code = helper.wait(timeout=timeout)
-                except subprocess.TimeoutExpired:
-                    return "serial: the helper took longer than its timeout"
-                if code != 0:
-                    err.seek(0)
-                    last = err.read().strip().splitlines()[-1:]
-                    return f"serial: the helper failed (exit {code}: {' '.join(last)})"
-                global LAST_HELPER_REPORT
-                out.seek(0)
-                lines = out.read().strip().splitlines()
-                LAST_HELPER_REPORT = json.loads(lines[-1]) if lines else None
-                if LAST_HELPER_REPORT is not None:  # this process's wait for the helper
-                    LAST_HELPER_REPORT["parent_waited_s"] = round(time.perf_counter() - t_wait,
-                                                                  2)
-                return "parallel"
-            finally:
-                if helper.poll() is None:
-                    helper.kill()
-                    helper.wait()
+                    helper.release()  # the helper loads what is cached and goes on
+            ms._stage.compile(_stage_signature(stepper))  # meanwhile, the face fluxes
+            for kernel, sig in _gauge_signatures(stepper):  # and the gauges
+                kernel.compile(sig)
+            status = helper.finish(timeout)
+            return status + (", started early" if early is not None and status == "parallel"
+                             else "")
+        finally:
+            helper.close()
     except Exception as exc:  # noqa: BLE001 - no head start: the time loop compiles it all
         return f"serial: {type(exc).__name__}: {exc}"

@@ -235,6 +235,7 @@ class Engine:
 
     def _run_here(self, todo: dict[str, tuple[str, Any]], phase: str) -> dict[str, MemberRecord]:
         out = {}
+        self.started_early = _start_two_phase_early([scene for _label, scene in todo.values()])
         for done, (key, (label, scene)) in enumerate(todo.items()):
             if self.count is not None:
                 self.count(phase, done, len(todo))
@@ -243,6 +244,9 @@ class Engine:
         if self.count is not None:
             self.count(phase, len(todo), len(todo))
         return out
+
+    #: what :func:`_start_two_phase_early` did for the last in-process batch
+    started_early: str | None = None
 
     def _run_dask(self, todo: dict[str, tuple[str, Any]], phase: str) -> dict[str, MemberRecord]:
         from distributed import as_completed
@@ -285,3 +289,20 @@ class Engine:
             collect(submit(items[:1]))
         collect(submit(items[first:]))
         return out
+
+
+def _start_two_phase_early(scenes: list) -> str | None:
+    """Where runs of one medium come first and a two-phase run later (a campaign's dry
+    flume before its saturated one), start the helper that compiles the two-phase cell
+    update now (:func:`graflow.compile_ahead.start_early`), so that it compiles beside
+    the runs before it; returns what that did, or None where there is nothing to gain."""
+    from graflow.solver import needs_two_phase
+
+    if len(scenes) < 2 or needs_two_phase(scenes[0]):
+        return None
+    later = next((s for s in scenes[1:] if needs_two_phase(s)), None)
+    if later is None:
+        return None
+    from graflow.compile_ahead import start_early
+
+    return start_early(later)

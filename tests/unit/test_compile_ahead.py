@@ -4,8 +4,10 @@ and gets the same numbers.
 
 Each check runs in a fresh process with an empty numba cache (a warm cache has nothing to
 compile ahead). Process A compiles ahead and then steps; process B goes through every way of
-not compiling ahead (one core, a failing helper) and then compiles serially as before; both
-step the same scene the same 30 steps, whose state must agree bit for bit."""
+not compiling ahead (one core, a failing helper) and then compiles serially as before;
+process C starts the helper early (graflow.compile_ahead.start_early, as a campaign does
+before its runs of one medium) and then compiles ahead with it; all step the same scene the
+same 30 steps, whose state must agree bit for bit."""
 
 from __future__ import annotations
 
@@ -14,6 +16,10 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
+
+import graflow.compile_ahead as compile_ahead
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE = ROOT / "experiments" / "scenes" / "saturated_column_dense.yaml"
@@ -26,8 +32,13 @@ from graflow.schemas.loading import load_scene
 from graflow.two_phase import TwoPhaseStepper
 st = TwoPhaseStepper(load_scene(sys.argv[1]))
 report = {}
-if sys.argv[2] == "ahead":
+if sys.argv[2] == "early":
+    report["started"] = ca.start_early(st.scene)
+    report["again_started"] = ca.start_early(st.scene)
     report["first"] = ca.compile_two_phase_ahead(st)
+elif sys.argv[2] == "ahead":
+    report["first"] = ca.compile_two_phase_ahead(st)
+if sys.argv[2] in ("ahead", "early"):
     report["helper"] = ca.LAST_HELPER_REPORT
     report["parent_signatures"] = [len(k.signatures) for k, _ in ca.parent_compiles(st)]
 else:
@@ -47,6 +58,12 @@ print(json.dumps(report))
 """
 
 
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    """Process B of the module notes (shared by the tests: each probe is a cold compile)."""
+    return _probe("serial", tmp_path_factory.mktemp("serial"))
+
+
 def _probe(mode: str, tmp_path: Path) -> dict:
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / f"cache-{mode}"))
     env.pop("GRAFLOW_COMPILE_AHEAD", None)
@@ -56,9 +73,8 @@ def _probe(mode: str, tmp_path: Path) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def test_compiling_ahead_gives_the_serial_compile_s_numbers(tmp_path):
+def test_compiling_ahead_gives_the_serial_compile_s_numbers(tmp_path, serial):
     ahead = _probe("ahead", tmp_path)
-    serial = _probe("serial", tmp_path)
     # A: the helper compiled update_stack, and the time loop loaded it from the cache
     assert ahead["first"] == "parallel", ahead
     assert ahead["update_stack_loaded"] == 1, ahead
@@ -78,3 +94,33 @@ def test_compiling_ahead_gives_the_serial_compile_s_numbers(tmp_path):
     assert ahead["state"] == serial["state"]
     # once compiled, nothing is compiled ahead again
     assert ahead["again"] == serial["again"] == "cached"
+
+
+def test_a_helper_started_early_serves_its_run(tmp_path, serial):
+    # a campaign starts the helper of its two-phase run before the runs of one medium that
+    # come first (graflow.sweep.engine); the run then waits for that helper (which compiled
+    # the coupled solve itself) instead of starting one, and gets the serial numbers
+    early = _probe("early", tmp_path)
+    assert early["started"] == "started", early
+    assert early["again_started"] == "running", early  # one helper per signature
+    assert early["first"] == "parallel, started early", early
+    assert early["update_stack_loaded"] == 1, early
+    assert early["helper"]["loaded"] == [], early  # it waited for no one
+    assert early["steps"] == serial["steps"] == 30 and early["code"] == serial["code"] == 0
+    assert early["state"] == serial["state"]
+
+
+def test_a_campaign_starts_the_two_phase_helper_only_behind_runs_of_one_medium(monkeypatch):
+    from graflow.schemas.loading import load_scene
+    from graflow.sweep import engine
+
+    calls = []
+    monkeypatch.setattr(compile_ahead, "start_early", lambda scene: calls.append(scene) or "x")
+    dry = load_scene(ROOT / "experiments" / "scenes" / "dam_break_wet.yaml")
+    wet = load_scene(SCENE)
+    assert engine._start_two_phase_early([dry, dry, wet, wet]) == "x" and calls == [wet]
+    # a two-phase run first starts its own helper at once; nothing two-phase, one run:
+    # nothing to start
+    for scenes in ([wet, dry], [dry, dry], [dry], []):
+        assert engine._start_two_phase_early(scenes) is None
+    assert len(calls) == 1
