@@ -130,7 +130,10 @@ def main() -> None:
         r = results[name]
         print(f"{name}: Cr 0.4 vs {REFERENCE_COURANT}: grains L1 {r['dt']['0.4']['grains_l1']:.3g}"
               f" front {r['dt']['0.4']['grains_front']:.3g} m; N vs 2N grains L1 "
-              f"{r['grid_n_vs_2n']['grains_l1']:.3g}; orders {r['dt_orders']['grains_l1']}"
+              f"{r['grid_n_vs_2n']['grains_l1']:.3g}; orders {r['dt_orders']['grains_l1']};"
+              f" regimes (wet cells / cells of the flow) {r['dt']['0.4']['regimes']:.3g} /"
+              f" {r['dt']['0.4']['regimes_flow']:.3g}, N vs 2N"
+              f" {r['grid_n_vs_2n']['regimes']:.3g} / {r['grid_n_vs_2n']['regimes_flow']:.3g}"
               f" ({r['wall_s']:.0f} s)", flush=True)
         write_json(Path(args.out), results)
 

@@ -9,7 +9,11 @@ From the raw fields of :func:`graflow.solver.run` (a :class:`graflow.result.RunR
 * the **grain front** and the **fluid front** [m]: the farthest cell centre where that phase's
   equivalent thickness exceeds ``threshold`` (1 mm by default, as the comparison module);
 * the **regime fractions** [-]: the share of the wet cells (any layer thicker than h_min)
-  in each of the five flow regimes.
+  in each of the five flow regimes; and the same over the **cells of the flow** only, those
+  where one phase's equivalent thickness exceeds the front ``threshold`` (the cells the
+  fronts count): a residue film of a few h_min left behind on a chute or a drum wall is
+  wet, and whether its layers are just above or just below h_min decides its regime, so
+  the first fraction weighs that residue as much as the flow, the second leaves it out.
 
 :func:`distance` compares a run with a reference of the same scene (its profiles
 interpolated onto the reference's cells) over every output time after 0.
@@ -49,10 +53,15 @@ def fronts(result, threshold: float = 1e-3) -> dict[str, np.ndarray]:
     return out
 
 
-def regime_fractions(result) -> np.ndarray:
-    """Share of the wet cells in each regime code, shape (time, 6) (column 0 is 0)."""
+def regime_fractions(result, threshold: float | None = None) -> np.ndarray:
+    """Share of the wet cells in each regime code, shape (time, 6) (column 0 is 0); with
+    ``threshold`` [m], of the cells where one phase's equivalent thickness exceeds it."""
     regime = np.asarray(result.fields.get("flow_regime", np.zeros((len(result.times), 1))),
                         int)
+    if threshold is not None:
+        p = phase_profiles(result)
+        flow = np.maximum(p["grains"], p["fluid"]) > threshold
+        regime = np.where(flow, regime, 0)
     out = np.zeros((regime.shape[0], N_REGIMES))
     for k in range(regime.shape[0]):
         counts = np.bincount(regime[k], minlength=N_REGIMES)[:N_REGIMES].astype(float)
@@ -69,7 +78,9 @@ def distance(run, reference, threshold: float = 1e-3) -> dict[str, float]:
       Σ|h − h_ref| / Σ|h_ref| over every output time after 0 and every reference cell [-];
     * ``grains_front``, ``fluid_front``: largest front difference over the output times [m]
       (times where only one of the two has a front count as the whole domain length);
-    * ``regimes``: largest difference of a regime fraction over the output times [-].
+    * ``regimes``: largest difference of a regime fraction over the output times [-];
+    * ``regimes_flow``: the same over the cells of the flow (:func:`regime_fractions` with
+      ``threshold``) [-].
     """
     if len(run.times) != len(reference.times):
         raise ValueError("the runs have different output times")
@@ -90,6 +101,8 @@ def distance(run, reference, threshold: float = 1e-3) -> dict[str, float]:
         out[f"{phase}_front"] = float(diff.max()) if diff.size else 0.0
     out["regimes"] = float(np.abs(regime_fractions(run)[1:]
                                   - regime_fractions(reference)[1:]).max())
+    out["regimes_flow"] = float(np.abs(regime_fractions(run, threshold)[1:]
+                                       - regime_fractions(reference, threshold)[1:]).max())
     return out
 
 

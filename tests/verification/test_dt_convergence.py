@@ -73,7 +73,9 @@ def test_two_phase_column_converges_in_dt(col, report):
     for key in ("grains_front", "fluid_front"):
         # the fronts (1 mm) move at most 2 cells between Courant 0.4 and the reference
         assert dist[0.4][key] <= 2 * dx + 1e-12, (key, dist[0.4][key])
-    report(f"dt_{name}_regimes", [float(f"{dist[c]['regimes']:.3g}") for c in COURANTS])
+    for key in ("regimes", "regimes_flow"):
+        report(f"dt_{name}_{key}", [float(f"{dist[c][key]:.3g}") for c in COURANTS]
+               + [f"N vs 2N {grid[key]:.3g}"])
 
 
 @pytest.mark.parametrize("col", [("dense", 2.5e-3, 1e-3), ("loose", 1e-4, None)], ids=_id)
