@@ -261,18 +261,15 @@ def _needs_ahead(stepper) -> str | None:
     return None
 
 
-def start_early(scene) -> str:
-    """Start the helper for the two-phase ``scene`` now, ahead of its run: a campaign whose
-    first runs are of one medium (the dry Taylor-Noonan flume before the saturated one)
-    compiles those while the helper compiles ``update_stack``, coupled solve included (it
-    waits for nothing). The run's :func:`compile_two_phase_ahead` then compiles the face
-    fluxes and waits for this helper instead of starting one. Returns 'off', 'cached',
-    'one core', 'started', 'running' (one is already started for the same types) or
-    'not started: <reason>'."""
+def start_early(stepper) -> str:
+    """Start the helper for ``stepper`` (a :class:`graflow.two_phase.TwoPhaseStepper`) now,
+    ahead of its run: a campaign whose first runs are of one medium (the dry Taylor-Noonan
+    flume before the saturated one) compiles those while the helper compiles
+    ``update_stack``, coupled solve included (it waits for nothing). The run's
+    :func:`compile_two_phase_ahead` then compiles the face fluxes and waits for this helper
+    instead of starting one. Returns 'off', 'cached', 'one core', 'started', 'running' (one
+    is already started for the same types) or 'not started: <reason>'."""
     try:
-        from graflow.two_phase import TwoPhaseStepper
-
-        stepper = TwoPhaseStepper(scene)
         why = _needs_ahead(stepper)
         if why is not None:
             return why

@@ -304,5 +304,10 @@ def _start_two_phase_early(scenes: list) -> str | None:
     if later is None:
         return None
     from graflow.compile_ahead import start_early
+    from graflow.two_phase import TwoPhaseStepper
 
-    return start_early(later)
+    try:
+        stepper = TwoPhaseStepper(later)
+    except Exception as exc:  # noqa: BLE001 - the run itself reports a scene that fails
+        return f"not started: {type(exc).__name__}: {exc}"
+    return start_early(stepper)

@@ -33,8 +33,8 @@ from graflow.two_phase import TwoPhaseStepper
 st = TwoPhaseStepper(load_scene(sys.argv[1]))
 report = {}
 if sys.argv[2] == "early":
-    report["started"] = ca.start_early(st.scene)
-    report["again_started"] = ca.start_early(st.scene)
+    report["started"] = ca.start_early(st)
+    report["again_started"] = ca.start_early(TwoPhaseStepper(st.scene))
     report["first"] = ca.compile_two_phase_ahead(st)
 elif sys.argv[2] == "ahead":
     report["first"] = ca.compile_two_phase_ahead(st)
@@ -115,7 +115,8 @@ def test_a_campaign_starts_the_two_phase_helper_only_behind_runs_of_one_medium(m
     from graflow.sweep import engine
 
     calls = []
-    monkeypatch.setattr(compile_ahead, "start_early", lambda scene: calls.append(scene) or "x")
+    monkeypatch.setattr(compile_ahead, "start_early",
+                        lambda stepper: calls.append(stepper.scene) or "x")
     dry = load_scene(ROOT / "experiments" / "scenes" / "dam_break_wet.yaml")
     wet = load_scene(SCENE)
     assert engine._start_two_phase_early([dry, dry, wet, wet]) == "x" and calls == [wet]
