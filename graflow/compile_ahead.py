@@ -63,9 +63,8 @@ print(json.dumps({"loaded": [k.py_func.__name__ for k in theirs
 
 #: what the last helper printed, or None: ``loaded`` (what of :func:`parent_compiles` it
 #: loaded from the cache), ``start_s`` (its imports and set-up), ``compile_s``
-#: (update_stack's compile, waiting included) and ``waited_s`` (for this process), wall
-#: seconds, and
-#: ``parent_waited_s``: how long this process then waited for it; for tests and benchmarks
+#: (update_stack's compile, waiting included), ``waited_s`` (for this process) and
+#: ``parent_waited_s`` (this process's wait for it), wall seconds; for tests and benchmarks
 LAST_HELPER_REPORT: dict | None = None
 
 
@@ -132,8 +131,6 @@ def _load_when_ready(stream, kernels) -> list[float]:
     ``stream`` (the parent's pipe) closes, so that it finds the entries the parent compiled
     meanwhile; returns the list that receives the seconds waited. Without numba's cache
     internals (another numba) nothing waits and the helper compiles them itself."""
-    import time
-
     waited: list[float] = []
 
     def waiting(load):
