@@ -235,7 +235,7 @@ class Engine:
 
     def _run_here(self, todo: dict[str, tuple[str, Any]], phase: str) -> dict[str, MemberRecord]:
         out = {}
-        self.started_early = _start_two_phase_early([scene for _label, scene in todo.values()])
+        _start_two_phase_early([scene for _label, scene in todo.values()])
         for done, (key, (label, scene)) in enumerate(todo.items()):
             if self.count is not None:
                 self.count(phase, done, len(todo))
@@ -244,9 +244,6 @@ class Engine:
         if self.count is not None:
             self.count(phase, len(todo), len(todo))
         return out
-
-    #: what :func:`_start_two_phase_early` did for the last in-process batch
-    started_early: str | None = None
 
     def _run_dask(self, todo: dict[str, tuple[str, Any]], phase: str) -> dict[str, MemberRecord]:
         from distributed import as_completed
