@@ -10,7 +10,15 @@ The tolerance of a run's front is, in this order:
 * else :data:`RUNOUT_FRACTION` of the run's run-out (final front minus initial front), or of
   the domain length where the front does not travel (a bed wet from end to end);
 
-and never less than one cell of the run (a front is located to a cell).  Front changes are
+and never less than one cell of the run (a front is located to a cell).
+
+The front of a profile is the downstream end of the flow's body: of the connected stretches
+of cells thicker than :data:`THRESHOLD`, those holding at least :data:`BODY_FRACTION` of the
+profile's volume, the farthest end (:func:`body_front`).  A film left behind on a wall or a
+chute, thinner than the threshold in places, holds a fraction of a per cent of the flow and
+crosses the threshold every few cells: its farthest crossing moved by up to 18 cells between
+N and 2N where the body moved by one or two (docs/cases.md).  A surge that detaches from the
+body with a share of the flow still counts.  Front changes are
 rounded to what the grids resolve: fronts are cell centres, so between N and 2N cells a
 front moves by an odd number of quarter cells (dx/4, dx of the N-cell run) and between two
 runs on one grid by whole cells; they are written in metres and in cells.  A run without a
@@ -25,7 +33,9 @@ import numpy as np
 
 from graflow.campaign.metrics import COLUMNS
 
-THRESHOLD = 1e-3  # m: a front is the farthest x with more than 1 mm of flow
+THRESHOLD = 1e-3  # m: the flow is where it is more than 1 mm thick
+#: share of the profile's volume a connected stretch of flow must hold to count for the front
+BODY_FRACTION = 0.01
 #: tolerance of a front change without a measurement uncertainty, as a fraction of the
 #: run-out
 RUNOUT_FRACTION = 0.05
@@ -37,9 +47,29 @@ def _total(ds, k: int = -1):
                                          "mixture_layer_thickness") if v in ds)
 
 
-def _front(x, h):
-    wet = h > THRESHOLD
-    return float(x[wet].max()) if np.any(wet) else float("nan")
+def body_front(x, h) -> float:
+    """The front of the profile ``h`` on the cell centres ``x`` [m] (module docstring): the
+    farthest x of the connected stretches thicker than THRESHOLD that hold at least
+    BODY_FRACTION of the profile's volume; NaN without such a stretch."""
+    x, h = np.asarray(x, float), np.asarray(h, float)
+    wet = np.flatnonzero(h > THRESHOLD)
+    if wet.size == 0:
+        return float("nan")
+    gaps = np.flatnonzero(np.diff(wet) > 1)
+    starts = np.r_[wet[0], wet[gaps + 1]]
+    ends = np.r_[wet[gaps], wet[-1]]
+    volumes = np.array([h[a:b + 1].sum() for a, b in zip(starts, ends)])
+    body = volumes >= BODY_FRACTION * h[h > 0].sum()
+    return float(x[ends[body].max()]) if body.any() else float(x[ends[np.argmax(volumes)]])
+
+
+def farthest_front(x, h) -> float:
+    """The farthest x thicker than THRESHOLD [m], body or not (NaN where there is none)."""
+    wet = np.asarray(h, float) > THRESHOLD
+    return float(np.asarray(x, float)[wet].max()) if np.any(wet) else float("nan")
+
+
+_front = body_front
 
 
 def cell_size(ds) -> float:
@@ -63,6 +93,7 @@ def compare_resolutions(base, fine) -> dict:
     hf_on_b = (hf.reshape(len(xb), -1).mean(axis=1) if len(xf) == 2 * len(xb)
                else np.interp(xb, xf, hf))
     return {"front_change_m": abs(_front(xf, hf) - _front(xb, hb)),
+            "farthest_change_m": abs(farthest_front(xf, hf) - farthest_front(xb, hb)),
             "profile_l1_change_m": float(np.mean(np.abs(hf_on_b - hb))),
             "max_thickness_m": float(hb.max())}
 
@@ -154,7 +185,13 @@ def _judged_row(case_name: str, run: str, kind: str, metric: str, change: dict, 
     passed = None if value is None else bool(value <= tol)
     text = front_text(value, dx, quantum_cells)
     verdict = {True: "✔ within", False: "✘ beyond", None: "? no front:"}[passed]
-    detail = (f"{detail}front moves {text}, mean |Δh| {change['profile_l1_change_m']:.3g} m; "
+    far = change.get("farthest_change_m")
+    far_value = None if far is None else _quantised(far, dx, quantum_cells)
+    farthest = ("" if far_value is None or far_value == value else
+                f" (the farthest cell above {THRESHOLD * 1e3:g} mm, body or not, moves "
+                f"{front_text(far_value, dx, quantum_cells)})")
+    detail = (f"{detail}front moves {text}{farthest}, mean |Δh| "
+              f"{change['profile_l1_change_m']:.3g} m; "
               f"{verdict} the tolerance {rounded(tol, dx / 4)} m ({source})")
     return {col: "" for col in COLUMNS} | {
         "case": case_name, "run": run, "kind": kind, "metric": metric,

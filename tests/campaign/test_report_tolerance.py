@@ -128,3 +128,40 @@ def test_report_tables_mark_each_row_and_write_missing_values_as_missing():
     assert ("| unused | r | — | unused: leaves this run's scene unchanged (not run) "
             "| — | — |") in text
     assert "5% of the run's run-out" in text and "measurement uncertainty" in text
+
+
+def _profile(cells: int, length: float, parts: list[tuple[float, float, float]]) -> tuple:
+    """Cell centres and a profile: ``parts`` of (start, end, thickness) [m]."""
+    x = (np.arange(cells) + 0.5) * length / cells
+    h = np.zeros(cells)
+    for a, b, depth in parts:
+        h[(x >= a) & (x < b)] = depth
+    return x, h
+
+
+def test_the_front_is_the_end_of_the_body_not_of_a_residue_film():
+    from graflow.campaign.resolution import body_front, farthest_front
+    # a body 0.1 m deep to 2 m, and beyond it a film that crosses 1 mm in patches
+    x, h = _profile(400, 4.0, [(0.0, 2.0, 0.1), (2.0, 3.6, 8e-4), (2.5, 2.55, 1.2e-3),
+                                (3.3, 3.34, 1.5e-3)])
+    assert farthest_front(x, h) == pytest.approx(3.335)
+    assert body_front(x, h) == pytest.approx(1.995)
+    # a detached surge holding a share of the flow (here 5 %) still counts
+    x, h = _profile(400, 4.0, [(0.0, 2.0, 0.1), (3.0, 3.5, 0.02)])
+    assert body_front(x, h) == pytest.approx(3.495)
+    # no flow thicker than 1 mm: no front
+    x, h = _profile(40, 4.0, [(0.0, 2.0, 5e-4)])
+    assert np.isnan(body_front(x, h)) and np.isnan(farthest_front(x, h))
+
+
+def test_a_residue_that_moves_does_not_fail_the_resolution_check():
+    def run(cells, patch_at):
+        x, h = _profile(cells, 4.0, [(0.0, 2.0, 0.1), (2.0, 3.6, 8e-4),
+                                     (patch_at, patch_at + 0.1, 1.5e-3)])
+        h0 = np.where(x < 1.0, 0.1, 0.0)
+        return xr.Dataset({"fluid_layer_thickness": (("time", "x"), np.array([h0, h]))},
+                          coords={"x": x, "time": [0.0, 1.0]})
+    row, = resolution_rows("c", SimpleNamespace(), {"r": run(40, 2.6)}, {"r": run(80, 3.3)})
+    assert row["value"] == pytest.approx(0.025) and row["passed"] is True
+    # the residue's own move is reported beside it
+    assert "the farthest cell above 1 mm, body or not, moves 0.725 m (7.25 cells)" in row["detail"]
