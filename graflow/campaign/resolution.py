@@ -32,6 +32,7 @@ import math
 import numpy as np
 
 from graflow.campaign.metrics import COLUMNS
+from graflow.comparison.fronts import body_front as _body_front
 
 THRESHOLD = 1e-3  # m: the flow is where it is more than 1 mm thick
 #: share of the profile's volume a connected stretch of flow must hold to count for the front
@@ -48,19 +49,9 @@ def _total(ds, k: int = -1):
 
 
 def body_front(x, h) -> float:
-    """The front of the profile ``h`` on the cell centres ``x`` [m] (module docstring): the
-    farthest x of the connected stretches thicker than THRESHOLD that hold at least
-    BODY_FRACTION of the profile's volume; NaN without such a stretch."""
-    x, h = np.asarray(x, float), np.asarray(h, float)
-    wet = np.flatnonzero(h > THRESHOLD)
-    if wet.size == 0:
-        return float("nan")
-    gaps = np.flatnonzero(np.diff(wet) > 1)
-    starts = np.r_[wet[0], wet[gaps + 1]]
-    ends = np.r_[wet[gaps], wet[-1]]
-    volumes = np.array([h[a:b + 1].sum() for a, b in zip(starts, ends)])
-    body = volumes >= BODY_FRACTION * h[h > 0].sum()
-    return float(x[ends[body].max()]) if body.any() else float(x[ends[np.argmax(volumes)]])
+    """The front of the profile ``h`` on the cell centres ``x`` [m] (module docstring):
+    :func:`graflow.comparison.fronts.body_front` with THRESHOLD and BODY_FRACTION."""
+    return _body_front(x, h, THRESHOLD, BODY_FRACTION)
 
 
 def farthest_front(x, h) -> float:

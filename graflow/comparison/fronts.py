@@ -121,6 +121,25 @@ def _last_above(x: np.ndarray, h: np.ndarray, threshold: float) -> np.ndarray:
     return np.where(wet.any(axis=1), x[last], np.nan)
 
 
+def body_front(x, h, threshold: float, share: float) -> float:
+    """The front of the profile ``h`` on the cell centres ``x`` [m]: the farthest end of the
+    connected stretches thicker than ``threshold`` that hold at least ``share`` of the
+    profile's volume (the flow's body: a residue film that crosses the threshold in patches
+    holds a fraction of a per cent and does not count, a detached surge holding a share of the
+    flow does); the stretch with the most volume where none holds ``share``; NaN without a
+    stretch."""
+    x, h = np.asarray(x, float), np.asarray(h, float)
+    wet = np.flatnonzero(h > threshold)
+    if wet.size == 0:
+        return float("nan")
+    gaps = np.flatnonzero(np.diff(wet) > 1)
+    starts = np.r_[wet[0], wet[gaps + 1]]
+    ends = np.r_[wet[gaps], wet[-1]]
+    volumes = np.array([h[a:b + 1].sum() for a, b in zip(starts, ends)])
+    body = volumes >= share * h[h > 0].sum()
+    return float(x[ends[body].max()]) if body.any() else float(x[ends[np.argmax(volumes)]])
+
+
 def threshold_front(ds: xr.Dataset, h: np.ndarray, threshold: float) -> np.ndarray:
     """Farthest x where ``h`` (time, x) exceeds ``threshold``, per output time (NaN: none)."""
     return _last_above(np.asarray(ds["x"].values, float), h, threshold)

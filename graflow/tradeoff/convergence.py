@@ -7,7 +7,10 @@ From the raw fields of :func:`graflow.solver.run` (a :class:`graflow.result.RunR
 * the **equivalent thickness of each phase** [m]: grains φ^g h^g + φ^s h^m, fluid
   h^pf + (1 − φ^s) h^m (what a deposit profile or a flow-depth gauge of that phase shows);
 * the **grain front** and the **fluid front** [m]: the farthest cell centre where that phase's
-  equivalent thickness exceeds ``threshold`` (1 mm by default, as the comparison module);
+  equivalent thickness exceeds ``threshold`` (1 mm by default, as the comparison module),
+  and the front of that phase's **body**: the farthest end of its connected stretches above
+  ``threshold`` that hold at least 1 % of its volume (a residue film a wall drags up, which
+  crosses 1 mm every few cells, does not count; the campaign's resolution check reads it);
 * the **regime fractions** [-]: the share of the wet cells (any layer thicker than h_min)
   in each of the five flow regimes; and the same over the **cells of the flow** only, those
   where one phase's equivalent thickness exceeds the front ``threshold`` (the cells the
@@ -22,6 +25,8 @@ interpolated onto the reference's cells) over every output time after 0.
 from __future__ import annotations
 
 import numpy as np
+
+from graflow.comparison.fronts import body_front
 
 PHASES = ("grains", "fluid")
 N_REGIMES = 6  # graflow.variables.FLOW_REGIMES: 0 empty, 1–5 the regimes
@@ -43,10 +48,20 @@ def phase_profiles(result) -> dict[str, np.ndarray]:
     return {"grains": phi_g * hg + phi * hm, "fluid": hf + (1.0 - phi) * hm}
 
 
-def fronts(result, threshold: float = 1e-3) -> dict[str, np.ndarray]:
-    """Front of each phase [m] per output time (NaN where no cell exceeds ``threshold``)."""
+#: share of a profile's volume a connected stretch must hold to count for the body front
+BODY_SHARE = 0.01
+
+
+def fronts(result, threshold: float = 1e-3, body: bool = False) -> dict[str, np.ndarray]:
+    """Front of each phase [m] per output time (NaN where no cell exceeds ``threshold``):
+    the farthest cell thicker than ``threshold``; with ``body``, the front of the phase's
+    body (:func:`graflow.comparison.fronts.body_front`, stretches holding BODY_SHARE)."""
     out = {}
     for phase, h in phase_profiles(result).items():
+        if body:
+            out[phase] = np.array([body_front(result.x, row, threshold, BODY_SHARE)
+                                   for row in h])
+            continue
         wet = h > threshold
         last = np.where(wet.any(axis=1), wet.shape[1] - 1 - np.argmax(wet[:, ::-1], axis=1), -1)
         out[phase] = np.where(last >= 0, result.x[np.maximum(last, 0)], np.nan)
@@ -78,6 +93,8 @@ def distance(run, reference, threshold: float = 1e-3) -> dict[str, float]:
       Σ|h − h_ref| / Σ|h_ref| over every output time after 0 and every reference cell [-];
     * ``grains_front``, ``fluid_front``: largest front difference over the output times [m]
       (times where only one of the two has a front count as the whole domain length);
+    * ``grains_front_body``, ``fluid_front_body``: the same for the fronts of the bodies
+      (:func:`fronts` with ``body``: a residue film does not count);
     * ``regimes``: largest difference of a regime fraction over the output times [-];
     * ``regimes_flow``: the same over the cells of the flow (:func:`regime_fractions` with
       ``threshold``) [-].
@@ -92,13 +109,14 @@ def distance(run, reference, threshold: float = 1e-3) -> dict[str, float]:
         b = p_ref[phase][1:]
         norm = np.abs(b).sum()
         out[f"{phase}_l1"] = float(np.abs(a - b).sum() / norm) if norm > 0 else 0.0
-    f, f_ref = fronts(run, threshold), fronts(reference, threshold)
     length = float(reference.x[-1] - reference.x[0])
-    for phase in PHASES:
-        a, b = f[phase][1:], f_ref[phase][1:]
-        diff = np.where(np.isnan(a) & np.isnan(b), 0.0,
-                        np.where(np.isnan(a) | np.isnan(b), length, np.abs(a - b)))
-        out[f"{phase}_front"] = float(diff.max()) if diff.size else 0.0
+    for suffix, body in (("", False), ("_body", True)):
+        f, f_ref = fronts(run, threshold, body), fronts(reference, threshold, body)
+        for phase in PHASES:
+            a, b = f[phase][1:], f_ref[phase][1:]
+            diff = np.where(np.isnan(a) & np.isnan(b), 0.0,
+                            np.where(np.isnan(a) | np.isnan(b), length, np.abs(a - b)))
+            out[f"{phase}_front{suffix}"] = float(diff.max()) if diff.size else 0.0
     out["regimes"] = float(np.abs(regime_fractions(run)[1:]
                                   - regime_fractions(reference)[1:]).max())
     out["regimes_flow"] = float(np.abs(regime_fractions(run, threshold)[1:]

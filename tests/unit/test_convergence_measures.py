@@ -52,3 +52,27 @@ def test_a_residue_that_changes_regime_moves_the_wet_fractions_only():
     assert d["grains_front"] == d["fluid_front"] == 0.0
     assert d["grains_l1"] == pytest.approx(PHI_G * 0.6e-4 / 22.7e-3)
     assert fronts(FLOW)["grains"][1] == 2.5
+
+
+def _grains_only(hg):
+    """Two output times of a grain layer ``hg`` on cells 1 m wide (no mixture, no fluid)."""
+    n = len(hg)
+    return _result([2 if h > 0 else 0 for h in hg], hg, [0.0] * n, [0.0] * n, [np.nan] * n)
+
+
+def test_the_body_front_leaves_out_a_residue_patch_that_the_farthest_front_counts():
+    # a 20 cm grain layer on cells 0-1 (12 cm of grains each), a film of 0.5 mm (0.3 mm of
+    # grains) on cells 2-5 with a 2 mm patch (1.2 mm of grains, 0.5 % of them) on cell 4:
+    # the farthest front is cell 4, the body's end cell 1
+    with_patch = _grains_only([0.2, 0.2, 5e-4, 5e-4, 2e-3, 5e-4])
+    without = _grains_only([0.2, 0.2, 5e-4, 5e-4, 5e-4, 5e-4])
+    with_patch.x = without.x = np.arange(6) + 0.5
+    assert fronts(with_patch)["grains"][1] == 4.5
+    assert fronts(with_patch, body=True)["grains"][1] == 1.5
+    d = distance(with_patch, without)
+    assert d["grains_front"] == pytest.approx(3.0)  # 4.5 against 1.5
+    assert d["grains_front_body"] == 0.0
+    # a detached stretch holding 2.6 % of the grains (6.3 mm of them) counts
+    surge = _grains_only([0.2, 0.2, 0.0, 0.0, 0.0105, 0.0])
+    surge.x = np.arange(6) + 0.5
+    assert fronts(surge, body=True)["grains"][1] == 4.5

@@ -70,8 +70,9 @@ def test_two_phase_column_converges_in_dt(col, report):
         # and so is Courant 0.4, the default (the criterion; measured 0.0015–0.50 of
         # the grid distance, docs/two-phase.md, Section 6)
         assert dist[0.4][key] < grid[key], (key, dist[0.4][key], grid[key])
-    for key in ("grains_front", "fluid_front"):
-        # the fronts (1 mm) move at most 2 cells between Courant 0.4 and the reference
+    for key in ("grains_front", "fluid_front", "grains_front_body", "fluid_front_body"):
+        # the fronts (1 mm; the farthest cell and the body's end) move at most 2 cells
+        # between Courant 0.4 and the reference
         assert dist[0.4][key] <= 2 * dx + 1e-12, (key, dist[0.4][key])
     for key in ("regimes", "regimes_flow"):
         report(f"dt_{name}_{key}", [float(f"{dist[c][key]:.3g}") for c in COURANTS]
