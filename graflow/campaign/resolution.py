@@ -14,7 +14,7 @@ and never less than one cell of the run (a front is located to a cell).
 
 The front of a profile is the downstream end of the flow's body: of the connected stretches
 of cells thicker than :data:`THRESHOLD`, those holding at least :data:`BODY_FRACTION` of the
-profile's volume, the farthest end (:func:`body_front`).  A film left behind on a wall or a
+profile's Σ h, the farthest end (:func:`body_front`).  A film left behind on a wall or a
 chute, thinner than the threshold in places, holds a fraction of a per cent of the flow and
 crosses the threshold every few cells: its farthest crossing moved by up to 18 cells between
 N and 2N where the body moved by one or two (docs/cases.md).  A surge that detaches from the
@@ -35,7 +35,7 @@ from graflow.campaign.metrics import COLUMNS
 from graflow.comparison.fronts import body_front as _body_front
 
 THRESHOLD = 1e-3  # m: the flow is where it is more than 1 mm thick
-#: share of the profile's volume a connected stretch of flow must hold to count for the front
+#: share of the profile's Σ h a connected stretch of flow must hold to count for the front
 BODY_FRACTION = 0.01
 #: tolerance of a front change without a measurement uncertainty, as a fraction of the
 #: run-out

@@ -124,7 +124,7 @@ def _last_above(x: np.ndarray, h: np.ndarray, threshold: float) -> np.ndarray:
 def body_front(x, h, threshold: float, share: float) -> float:
     """The front of the profile ``h`` on the cell centres ``x`` [m]: the farthest end of the
     connected stretches thicker than ``threshold`` that hold at least ``share`` of the
-    profile's volume (the flow's body: a residue film that crosses the threshold in patches
+    profile's Σ h (cells unweighted, also on an axisymmetric grid; the flow's body: a residue film that crosses the threshold in patches
     holds a fraction of a per cent and does not count, a detached surge holding a share of the
     flow does); the stretch with the most volume where none holds ``share``; NaN without a
     stretch."""

@@ -9,7 +9,7 @@ From the raw fields of :func:`graflow.solver.run` (a :class:`graflow.result.RunR
 * the **grain front** and the **fluid front** [m]: the farthest cell centre where that phase's
   equivalent thickness exceeds ``threshold`` (1 mm by default, as the comparison module),
   and the front of that phase's **body**: the farthest end of its connected stretches above
-  ``threshold`` that hold at least 1 % of its volume (a residue film a wall drags up, which
+  ``threshold`` that hold at least 1 % of its Σ h (a residue film a wall drags up, which
   crosses 1 mm every few cells, does not count; the campaign's resolution check reads it);
 * the **regime fractions** [-]: the share of the wet cells (any layer thicker than h_min)
   in each of the five flow regimes; and the same over the **cells of the flow** only, those
@@ -48,7 +48,7 @@ def phase_profiles(result) -> dict[str, np.ndarray]:
     return {"grains": phi_g * hg + phi * hm, "fluid": hf + (1.0 - phi) * hm}
 
 
-#: share of a profile's volume a connected stretch must hold to count for the body front
+#: share of a profile's Σ h a connected stretch must hold to count for the body front
 BODY_SHARE = 0.01
 
 
