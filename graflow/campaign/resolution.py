@@ -60,8 +60,6 @@ def farthest_front(x, h) -> float:
     return float(np.asarray(x, float)[wet].max()) if np.any(wet) else float("nan")
 
 
-_front = body_front
-
 
 def cell_size(ds) -> float:
     """The mean cell width of a run (its grids are uniform)."""
@@ -73,7 +71,7 @@ def runout(ds) -> float:
     """How far the front of a run travels: final minus initial front [m] (NaN without a
     front)."""
     x = np.asarray(ds["x"].values, dtype=float)
-    return _front(x, _total(ds, -1)) - _front(x, _total(ds, 0))
+    return body_front(x, _total(ds, -1)) - body_front(x, _total(ds, 0))
 
 
 def compare_resolutions(base, fine) -> dict:
@@ -83,7 +81,7 @@ def compare_resolutions(base, fine) -> dict:
     hb, hf = _total(base), _total(fine)
     hf_on_b = (hf.reshape(len(xb), -1).mean(axis=1) if len(xf) == 2 * len(xb)
                else np.interp(xb, xf, hf))
-    return {"front_change_m": abs(_front(xf, hf) - _front(xb, hb)),
+    return {"front_change_m": abs(body_front(xf, hf) - body_front(xb, hb)),
             "farthest_change_m": abs(farthest_front(xf, hf) - farthest_front(xb, hb)),
             "profile_l1_change_m": float(np.mean(np.abs(hf_on_b - hb))),
             "max_thickness_m": float(hb.max())}
