@@ -60,7 +60,6 @@ def farthest_front(x, h) -> float:
     return float(np.asarray(x, float)[wet].max()) if np.any(wet) else float("nan")
 
 
-
 def cell_size(ds) -> float:
     """The mean cell width of a run (its grids are uniform)."""
     x = np.asarray(ds["x"].values, dtype=float)
