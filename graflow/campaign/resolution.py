@@ -33,6 +33,7 @@ import numpy as np
 
 from graflow.campaign.metrics import COLUMNS
 from graflow.comparison.fronts import body_front as _body_front
+from graflow.comparison.fronts import farthest_above
 
 THRESHOLD = 1e-3  # m: the flow is where it is more than 1 mm thick
 #: share of the profile's Σ h a connected stretch of flow must hold to count for the front
@@ -56,8 +57,8 @@ def body_front(x, h) -> float:
 
 def farthest_front(x, h) -> float:
     """The farthest x thicker than THRESHOLD [m], body or not (NaN where there is none)."""
-    wet = np.asarray(h, float) > THRESHOLD
-    return float(np.asarray(x, float)[wet].max()) if np.any(wet) else float("nan")
+    return float(farthest_above(np.asarray(x, float), np.asarray(h, float)[None, :],
+                                THRESHOLD)[0])
 
 
 def cell_size(ds) -> float:

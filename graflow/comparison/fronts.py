@@ -115,8 +115,9 @@ def fluid_volume(ds: xr.Dataset) -> np.ndarray:
             + _values(ds, "mixture_layer_fluid_equivalent_thickness", zero))
 
 
-def _last_above(x: np.ndarray, h: np.ndarray, threshold: float) -> np.ndarray:
-    wet = h > threshold
+def farthest_above(x: np.ndarray, h: np.ndarray, threshold: float) -> np.ndarray:
+    """Farthest x where ``h`` (time, x) exceeds ``threshold``, per row (NaN: none)."""
+    wet = np.asarray(h) > threshold
     last = wet.shape[1] - 1 - np.argmax(wet[:, ::-1], axis=1)
     return np.where(wet.any(axis=1), x[last], np.nan)
 
@@ -142,7 +143,7 @@ def body_front(x, h, threshold: float, share: float) -> float:
 
 def threshold_front(ds: xr.Dataset, h: np.ndarray, threshold: float) -> np.ndarray:
     """Farthest x where ``h`` (time, x) exceeds ``threshold``, per output time (NaN: none)."""
-    return _last_above(np.asarray(ds["x"].values, float), h, threshold)
+    return farthest_above(np.asarray(ds["x"].values, float), h, threshold)
 
 
 def grain_front(ds: xr.Dataset, threshold: float, grain_fraction: float) -> np.ndarray:
@@ -160,7 +161,7 @@ def fluid_front(ds: xr.Dataset, film: float, edge: np.ndarray | None = None,
     dx = float(x[1] - x[0])
     hw = fluid_volume(ds)
     if edge is None:
-        edge = _last_above(x, hw, film)
+        edge = farthest_above(x, hw, film)
     edge = np.asarray(edge, float)
     out = np.full(edge.shape, np.nan)
     for k, rb in enumerate(edge):

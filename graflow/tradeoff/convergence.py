@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from graflow.comparison.fronts import body_front
+from graflow.comparison.fronts import body_front, farthest_above
 
 PHASES = ("grains", "fluid")
 N_REGIMES = 6  # graflow.variables.FLOW_REGIMES: 0 empty, 1–5 the regimes
@@ -58,13 +58,8 @@ def fronts(result, threshold: float = 1e-3, body: bool = False) -> dict[str, np.
     body (:func:`graflow.comparison.fronts.body_front`, stretches holding BODY_SHARE)."""
     out = {}
     for phase, h in phase_profiles(result).items():
-        if body:
-            out[phase] = np.array([body_front(result.x, row, threshold, BODY_SHARE)
-                                   for row in h])
-            continue
-        wet = h > threshold
-        last = np.where(wet.any(axis=1), wet.shape[1] - 1 - np.argmax(wet[:, ::-1], axis=1), -1)
-        out[phase] = np.where(last >= 0, result.x[np.maximum(last, 0)], np.nan)
+        out[phase] = (np.array([body_front(result.x, row, threshold, BODY_SHARE) for row in h])
+                      if body else farthest_above(np.asarray(result.x, float), h, threshold))
     return out
 
 
