@@ -38,6 +38,9 @@ from graflow.comparison.fronts import farthest_above
 THRESHOLD = 1e-3  # m: the flow is where it is more than 1 mm thick
 #: share of the profile's Σ h a connected stretch of flow must hold to count for the front
 BODY_FRACTION = 0.01
+#: a front change within this many cells of its tolerance is equal to it (round-off of the
+#: positions that both are computed from)
+ROUND_OFF_CELLS = 1e-9
 #: tolerance of a front change without a measurement uncertainty, as a fraction of the
 #: run-out
 RUNOUT_FRACTION = 0.05
@@ -171,7 +174,10 @@ def _judged_row(case_name: str, run: str, kind: str, metric: str, change: dict, 
     dx = cell_size(ds)
     tol, source = tolerance(ds, uncertainty)
     value = _quantised(change["front_change_m"], dx, quantum_cells)
-    passed = None if value is None else bool(value <= tol)
+    # the change is quantised to quarter cells and the run-out is a difference of cell
+    # centres: a change equal to the tolerance in exact arithmetic may exceed it by an ulp
+    # (the slow drum: 2.75 cells against 5 % of a 55-cell run-out), and passes
+    passed = None if value is None else bool(value <= tol + ROUND_OFF_CELLS * dx)
     text = front_text(value, dx, quantum_cells)
     verdict = {True: "✔ within", False: "✘ beyond", None: "? no front:"}[passed]
     far = change.get("farthest_change_m")

@@ -5,8 +5,8 @@
 call, in the middle of an update loop that keeps many values live, cost 9 ns per cell-update
 of the pure-fluid path (27.7 → 18.6 ns with the coefficient's cube root removed; 2-core
 development machine, workflows/benchmark_paths.py scene). The inlined form has no call and
-no division, not even the integer one of its initial guess (:func:`floor_third`), so that the
-Manning update loop vectorises.
+no division, not even an integer one in its initial guess, so that the Manning update loop
+vectorises.
 """
 
 import numpy as np
@@ -45,30 +45,24 @@ _INVERSE_CUBE_ROOT_MAGIC = 0x553EF0FF289DD796
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def floor_third(x):
-    """x // 3 for an int64 0 ≤ x < 2⁶³, exactly, without an integer division: LLVM has no
-    vector form of a 64-bit division by a constant on this hardware, so ``x // 3`` kept the
-    Manning update loop scalar. With x = a·2³² + b (a < 2³¹, b < 2³²), x // 3 = (a // 3)·2³²
-    + (r·2³² + b) // 3 with r = a − 3(a // 3); each quotient is the floor of (y + ½)/3 in
-    double precision: y + ½ is exact (y < 2³⁴), the fraction of (y + ½)/3 is 1/6, 1/2 or
-    5/6, and the rounding error of the product is below 2⁻¹⁸, so truncation gives the floor."""
-    a = x >> 32
-    b = x & 0xFFFFFFFF
-    qa = np.int64((a + 0.5) * (1.0 / 3.0))
-    y = ((a - 3 * qa) << 32) + b
-    return (qa << 32) + np.int64((y + 0.5) * (1.0 / 3.0))
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def inverse_cube_root(h):
-    """h^(-1/3) for a positive normal float64 h, to about 2 ulp (relative error ≤ 4.2e-16
-    measured against 1/np.cbrt over 2·10⁶ values in [1e-12, 1e8], tests/unit/physics/
-    test_elementary.py): a bit-level initial guess (3.4 %), three Newton steps
-    r ← r (4 − h r³)/3 (quadratic: 3.4e-2 → 2e-3 → 8e-6 → 1e-10) and one third-order
-    correction r (1 + ε/3 + 2ε²/9), ε = 1 − h r³ — multiplications only, and the bits
-    divided by 3 with :func:`floor_third`, so that a loop calling it vectorises."""
-    r = _from_bits(np.int64(_INVERSE_CUBE_ROOT_MAGIC) - floor_third(_bits(h)))
-    for _ in range(3):
-        r = r * (4.0 - h * r * r * r) * (1.0 / 3.0)
+    """h^(-1/3) for a positive normal float64 h, to about 2 ulp (relative error ≤ 4.5e-16
+    against 1/np.cbrt, ≤ 2.7e-16 against the cube root in extended precision, over 2·10⁶
+    values in [1e-12, 1e8]: tests/unit/physics/test_elementary.py).
+
+    A bit-level initial guess r (3.4 %), then two steps of the series
+    r ← r (1 − ε)^(-1/3) = r (1 + ε/3 + 2ε²/9 + 14ε³/81 + 35ε⁴/243 + …), ε = 1 − h r³, cut
+    after ε⁴ (|ε| ≤ 0.107 → 4.8e-6) and after ε² (→ 2e-17, below the rounding of the last
+    step). Multiplications and additions only: 26 operations, bit conversions included,
+    against 39 for the bit-exact division by 3, three Newton steps and third-order correction
+    it replaced (2026-12-24: 0.46 against 0.92 ns per value in a loop; the Manning update
+    0.88–0.90 of its time, docs/numerics.md). The guess divides the bits by 3 in double
+    precision: the 64-bit integer is rounded to 53 bits first, which moves the guess by
+    about 1e-13 of itself, nothing against its 3.4 %."""
+    r = _from_bits(np.int64(_INVERSE_CUBE_ROOT_MAGIC)
+                   - np.int64(np.float64(_bits(h)) * (1.0 / 3.0)))
+    eps = 1.0 - h * r * r * r
+    r = r * (1.0 + eps * (1.0 / 3.0 + eps * (2.0 / 9.0 + eps * (14.0 / 81.0
+                                                                + eps * (35.0 / 243.0)))))
     eps = 1.0 - h * r * r * r
     return r * (1.0 + eps * (1.0 / 3.0 + eps * (2.0 / 9.0)))

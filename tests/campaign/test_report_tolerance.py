@@ -42,6 +42,24 @@ def test_front_changes_are_rounded_to_quarter_cells_and_judged_against_the_runou
     assert "✘ beyond" in row["detail"]
 
 
+def test_a_change_equal_to_the_tolerance_passes_whatever_its_last_bit():
+    # 55 cells of run-out, 5 % of it = 2.75 cells, and a change of 2.75 cells: equal in exact
+    # arithmetic; the two are computed from different cell centres and differ by round-off
+    # (the slow drum's row, 0.08549386257815975 m against 0.0854938625781597 m)
+    dx = 0.031088677301148997
+    for start in (10, 20, 30, 40):
+        base = _run(400, (start * dx, (start + 55) * dx), length=400 * dx)
+        fine = _run(800, (start * dx, (start + 57.75) * dx), length=400 * dx)
+        row, = resolution_rows("c", SimpleNamespace(), {"r": base}, {"r": fine})
+        assert row["front_change"].endswith("(2.75 cells)")
+        assert abs(row["value"] - row["tolerance_m"]) < 1e-12 * dx
+        assert row["passed"] is True, row["detail"]
+    # the next change the two grids resolve, half a cell more, is beyond it
+    fine = _run(800, (start * dx, (start + 58) * dx), length=400 * dx)
+    row, = resolution_rows("c", SimpleNamespace(), {"r": base}, {"r": fine})
+    assert row["front_change"].endswith("(3.25 cells)") and row["passed"] is False
+
+
 def test_the_measurement_uncertainty_is_the_tolerance_where_the_case_states_one():
     class Measured:
         def measurement_uncertainties(self, results):

@@ -3,7 +3,7 @@
 import numpy as np
 from numba import njit
 
-from graflow.physics.elementary import floor_third, inverse_cube_root
+from graflow.physics.elementary import inverse_cube_root
 from graflow.physics.friction import manning_coefficient
 
 
@@ -11,31 +11,6 @@ from graflow.physics.friction import manning_coefficient
 def _inverse_cube_roots(h, out):
     for j in range(h.shape[0]):
         out[j] = inverse_cube_root(h[j])
-
-
-@njit(cache=True)
-def _floor_thirds(x, out):
-    for j in range(x.shape[0]):
-        out[j] = floor_third(x[j])
-
-
-def test_floor_third_is_integer_division_by_three():
-    # exact over the whole domain 0 ≤ x < 2⁶³: random values of every magnitude, the ends of
-    # the 32-bit halves and the multiples of 3 (and their neighbours) next to them, and the
-    # bits of every float64 thickness of the cube-root test (what the kernels pass)
-    rng = np.random.default_rng(11)
-    mags = rng.integers(0, 63, 200_000)
-    x = [rng.integers(0, 2**62, 200_000) >> (62 - mags)]
-    for edge in (0, 2**31, 2**32, 2**33, 2**62, 2**63 - 3):
-        base = edge - edge % 3
-        x.append(np.arange(max(base - 6, 0), min(base + 6, 2**63 - 1), dtype=np.int64))
-    x.append(np.array([2**63 - 1, 2**32 - 1, 3 * (2**32 - 1)], dtype=np.int64))
-    x.append(np.logspace(-12, 8, 200_001).view(np.int64))
-    x = np.concatenate(x).astype(np.int64)
-    out = np.empty_like(x)
-    _floor_thirds(x, out)
-    mismatch = np.flatnonzero(out != x // 3)
-    assert mismatch.size == 0, x[mismatch[:5]]
 
 
 def test_inverse_cube_root_to_a_few_ulp():
@@ -49,6 +24,10 @@ def test_inverse_cube_root_to_a_few_ulp():
     assert np.max(np.abs(r - reference) / reference) <= 8.9e-16
     # r³ h = 1 to the same accuracy
     assert np.max(np.abs(r**3 * h - 1.0)) <= 3e-15
+    # against the cube root in extended precision (x87 80-bit, 64-bit significand): 2 ulp
+    # of the result, 2 · 2.2e-16, and the extended reference's own 1e-19
+    exact = 1.0 / np.cbrt(h.astype(np.longdouble))
+    assert float(np.max(np.abs(r - exact) / exact)) <= 4.5e-16
 
 
 def test_manning_coefficient_is_eq71():
