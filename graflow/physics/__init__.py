@@ -3,3 +3,4 @@
 Each function is a numba kernel on floats only; its docstring names the paper's equation
 (see ``docs/model.md`` for units and every deviation from the printed equations).
 """
+import graflow.jit  # noqa: F401 - the kernel-source cache stamp, before any kernel exists

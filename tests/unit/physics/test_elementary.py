@@ -7,7 +7,9 @@ from graflow.physics.elementary import inverse_cube_root
 from graflow.physics.friction import manning_coefficient
 
 
-@njit(cache=True)
+# not cached: a test file is outside graflow.jit's stamp of the kernel sources, and a cached
+# copy would keep inlining the inverse_cube_root it was compiled with
+@njit
 def _inverse_cube_roots(h, out):
     for j in range(h.shape[0]):
         out[j] = inverse_cube_root(h[j])
