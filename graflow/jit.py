@@ -112,6 +112,10 @@ class _SourcesStamp:
 
     dirs: tuple = ()
     extra: tuple = ()
+    #: the digest, taken once per process at the first kernel decorated (all of graflow's
+    #: are decorated at import; a glob and 20 stats for each of the 147 cached kernels took
+    #: the import of the two steppers from 0.31 to 0.41 s)
+    digest: str | None = None
 
     @classmethod
     def from_function(cls, py_func, py_file):
@@ -124,7 +128,10 @@ class _SourcesStamp:
         return super().from_function(py_func, py_file)
 
     def get_source_stamp(self):
-        return (super().get_source_stamp(), sources_digest(_sources(self.dirs, self.extra)))
+        cls = type(self)
+        if cls.digest is None:
+            cls.digest = sources_digest(_sources(self.dirs, self.extra))
+        return (super().get_source_stamp(), cls.digest)
 
 
 def _numba_locators():
