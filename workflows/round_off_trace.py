@@ -82,7 +82,7 @@ def trace(data: dict, courant: float, eps: float, t_end: float, ratio: float) ->
         prior = max(history[-WINDOW:], default=0.0)
         if len(history) >= WINDOW and d > ratio * max(prior, 1e-300) and d > 1e-300:
             flux = np.abs(runs[0].w["H"] - runs[1].w["H"])
-            faces = slice(max(j - 2, 0), j + 1)  # the faces of cells j − 1 … j + 1
+            faces = slice(max(j - 2, 0), j + 2)  # the faces of cells j − 1 … j + 1
             d_before = float(np.abs(before[0][:, j - 1:j + 2] - before[1][:, j - 1:j + 2]).max())
             d_flux = float(flux[:, faces].max())
             jumps.append({
