@@ -197,3 +197,29 @@ def test_the_wall_face_speed_is_continuous_in_a_film():
         assert abs(a - a0) <= 1e-4 * eps / 1e-9 * a0
         assert abs(F[1] - F0[1]) <= 1e-4 * eps / 1e-9 * abs(F0[1])
         assert F[0] == 0.0 and F[2] == 0.0  # a wall carries no mass
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "issue 11, part 4: a film on one edge of a face adds the face's layer weight times c "
+    "whatever its thickness (docs/two-phase.md, Section 6, 'Where round-off is amplified'); "
+    "fixed on branch wip-face-continuity, not adopted (dense 0.5 mm column's dt order)"))
+def test_a_film_on_one_edge_changes_the_face_continuously():
+    # grains with 0.2 mm of water moving at 2 m/s on the − edge, grains only on the + edge,
+    # and a film ε of resting water added on the + edge: as ε → 0 the face must tend to the
+    # face without it. With the face's layer weight (the larger edge's, 1 for the water) the
+    # + film added its ū − c = −c to a⁻ whatever ε (a jump from 0 to −0.93 m/s; and with a
+    # sub-h_min water layer on the − edge, of its weight times c: docs/two-phase.md,
+    # Section 6, "Where round-off is amplified"); each edge's own weight makes it ε/h_min c
+    water = np.zeros(8)
+    water[2], water[3] = 2e-4, 2e-4 * 2.0
+    minus = _grains(0.1, 2.0) + water
+    plus = _grains(0.1, 1.8)
+    ap0, am0, F0, _ = _face(minus, plus)
+    c = np.sqrt(GC * 0.1002)
+    for eps in EPSILONS:
+        ap, am, F, _ = _face(minus, plus + _fluid_film(eps))
+        # a± move by at most the film's weighted share of c and its part of H in c
+        assert abs(ap - ap0) <= 2.0 * eps / H_MIN * c, (eps, ap, ap0)
+        assert abs(am - am0) <= 2.0 * eps / H_MIN * c, (eps, am, am0)
+        scale = np.abs(F0).max()
+        assert np.abs(F - F0).max() <= 2.0 * eps / H_MIN * scale, (eps, F - F0)
