@@ -21,8 +21,8 @@ from numba.extending import overload
 from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG
 from graflow.numerics.records import PlainStackBed
-from graflow.numerics.multilayer import (N_FX, NPAIR, ZEROED, fill_ghosts_stack, fluxes_stack,
-                                        reconstruct_stack)
+from graflow.numerics.multilayer import (N_FX, NPAIR, W_G_P, ZEROED, fill_ghosts_stack,
+                                        fluxes_stack, reconstruct_stack)
 from graflow.numerics.reconstruction import desingularised_velocity, limited_difference
 from graflow.numerics.rows import (BAD_BUFFER, BAD_CELL, BAD_ROW, EMPTY, GEO_HOOP, GEO_INV_R,
                                    GEO_R_FACE, GEO_U_WALL, HF, HG, HS, HW, OVER_SATURATED,
@@ -466,7 +466,8 @@ def _stage(U, w, bed, sch, p, wb, var_idx, n_var):
     zeroed = int(sc[ZEROED, 0])  # pairs whose edge, flux and velocity rows are all zero
     present = reconstruct_stack(U, sch.limiter_theta, w.UL, w.UR, speed, zeroed,
                                 max(first - 1, 1), min(last + 2, n_tot - 1), wb, var_idx,
-                                n_var, bed.gs_c, bed.gc_e, bed.dx)  # speed: scratch
+                                n_var, bed.gs_c, bed.gc_e, bed.dx, p.h_min,
+                                w.sc[W_G_P])  # speed, sc[W_G_P]: scratch
     fluxes_stack(w.UL, w.UR, bed.gc_e, p.h_min, bed.left, bed.right, w.H, w.R, speed,
                  present, sc, zeroed, max(first - 1, ng - 1), min(last + 1, ng + n))
     sc[ZEROED, 0] = (~present) & ((1 << NPAIR) - 1)  # absent now: their rows are zero

@@ -39,7 +39,7 @@ from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG, OUTFLOW, WALL
 from graflow.numerics.reconstruction import desingularised_velocity
 from graflow.numerics.rows import HF, HG, HS, HW
-from graflow.numerics.single_layer import reconstruct
+from graflow.numerics.single_layer import reconstruct, reconstruct_films
 from graflow.numerics.well_balance import reconstruct_balanced
 
 NPAIR = 4
@@ -78,7 +78,8 @@ def fill_ghosts_stack(U, left, right, off_left, off_right):
 
 
 @borrowing_kernel
-def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1, wb, var_idx, n_var, gs_c, gc_e, dx):
+def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1, wb, var_idx, n_var, gs_c, gc_e, dx,
+                      h_min, film_w):
     """Minmod-limited left/right edge values of every row (Eq. 104); each pair's edge
     momentum is then clipped so that its edge velocity lies within the velocities of the
     cell and its neighbours: :func:`graflow.numerics.single_layer.reconstruct` on the pair's
@@ -91,26 +92,34 @@ def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1, wb, var_idx, n_var, g
     ``n_var`` are the bed's rest-profile coefficients
     (:func:`graflow.numerics.well_balance.bed_coefficients`); ``wb`` None on a bed of constant
     inclination, where the balanced branch is then not compiled (numba prunes a test of a
-    ``None`` argument before typing)."""
+    ``None`` argument before typing). Where two layers or more are present somewhere, the
+    clipping of the edge momenta and the curved-bed correction take each cell's film weight
+    of the pair's layer (:func:`film_weights`, into the scratch ``film_w``) as
+    :func:`graflow.numerics.single_layer.reconstruct_films` does: a vanishing film of one
+    layer then changes its neighbours' edges by a vanishing amount, and a layer that is its
+    cell's thickest keeps the single-layer edges."""
     n_tot = U.shape[1]
     mask = 0
     for p in range(NPAIR):
+        for j in range(n_tot):
+            if U[2 * p, j] > 0.0:
+                mask |= 1 << p
+                break
+    layers = (mask & 1) + ((mask >> 1) & 1) + (1 if mask & 12 else 0)
+    films = layers > 1
+    for p in range(NPAIR):
         rh = 2 * p
         rq = rh + 1
-        present = False
-        for j in range(n_tot):
-            if U[rh, j] > 0.0:
-                present = True
-                break
-        if not present:  # a layer absent everywhere: zero edges (what the clipping gives)
+        if not mask & (1 << p):  # a layer absent everywhere: zero edges (what the clipping gives)
             if not zeroed & (1 << p):
                 for r in (rh, rq):
                     UL[r, :] = 0.0
                     UR[r, :] = 0.0
             continue
-        mask |= 1 << p
         if c1 > c0:  # views of the cells c0 − 1 … c1: their inner cells are c0 … c1 − 1
             a, b = c0 - 1, c1 + 1
+            if films:
+                film_weights(U, p, h_min, film_w, a, b)
             balanced = False
             if wb is not None:  # None: a plain bed (pruned at compile time)
                 balanced = p == FLUID and n_var > 0
@@ -118,14 +127,40 @@ def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1, wb, var_idx, n_var, g
                     # where ζ varies the fluid layer's edges are those of its rest profile
                     # at rest (graflow.numerics.well_balance; grains at rest are held by
                     # friction)
-                    reconstruct_balanced(U[rh, a:b], U[rq, a:b], theta, wb[:, a:b], var_idx,
-                                         n_var, a, gs_c[a:b], gc_e[a:], dx, False,
-                                         UL[rh, a:b], UR[rh, a:b], UL[rq, a:b], UR[rq, a:b],
-                                         u[a:b])
+                    if films:
+                        reconstruct_balanced(U[rh, a:b], U[rq, a:b], theta, wb[:, a:b],
+                                             var_idx, n_var, a, gs_c[a:b], gc_e[a:], dx,
+                                             False, UL[rh, a:b], UR[rh, a:b], UL[rq, a:b],
+                                             UR[rq, a:b], u[a:b], film_w[a:b])
+                    else:
+                        reconstruct_balanced(U[rh, a:b], U[rq, a:b], theta, wb[:, a:b],
+                                             var_idx, n_var, a, gs_c[a:b], gc_e[a:], dx,
+                                             False, UL[rh, a:b], UR[rh, a:b], UL[rq, a:b],
+                                             UR[rq, a:b], u[a:b])
             if not balanced:
-                reconstruct(U[rh, a:b], U[rq, a:b], theta, UL[rh, a:b], UR[rh, a:b],
-                            UL[rq, a:b], UR[rq, a:b], u[a:b])
+                if films:
+                    reconstruct_films(U[rh, a:b], U[rq, a:b], theta, UL[rh, a:b],
+                                      UR[rh, a:b], UL[rq, a:b], UR[rq, a:b], u[a:b],
+                                      film_w[a:b])
+                else:
+                    reconstruct(U[rh, a:b], U[rq, a:b], theta, UL[rh, a:b], UR[rh, a:b],
+                                UL[rq, a:b], UR[rq, a:b], u[a:b])
     return mask
+
+
+@borrowing_kernel
+def film_weights(U, p, h_min, film_w, a, b):
+    """The film weight of pair p's layer (grains, fluid, or the mixture's h^m for both its
+    pairs) in the cells [a, b): x = ℓ/T, ℓ the layer's thickness and T = min(h_min, the
+    cell's thickest layer); w = 2x²/(1 + x²) for x < 1 (as the velocity desingularisation
+    2hq/(h² + T²)), else 1. A layer thicker than h_min, or the thickest of its cell, has
+    w = 1; a film of thickness ε next to a thicker layer has w = O((ε/T)²) → 0."""
+    for j in range(a, b):
+        hg, hf = max(U[HG, j], 0.0), max(U[HF, j], 0.0)
+        hm = max(U[HS, j], 0.0) + max(U[HW, j], 0.0)
+        ell = hg if p == GRAIN else (hf if p == FLUID else hm)
+        t = min(h_min, max(hg, max(hf, hm)))
+        film_w[j] = 1.0 if ell >= t else 2.0 * ell * ell / (ell * ell + t * t)
 
 
 # rows of the face scratch ``fx`` of :func:`fluxes_stack` (shape (N_FX, cells)): the one-sided
@@ -139,9 +174,10 @@ AP, AM, INV, C_M, C_P, HMIX_M, HMIX_P, U_M, U_P, WALL_H, WALL_U = 0, 1, 2, 3, 4,
 ZEROED = 17
 # and the weights w_L of the grain, fluid and mixture layers at each face (module docstring;
 # written only where two layers or more are present somewhere)
-W_G, W_F, W_M = 18, 19, 20
-N_FX = 21
-LAYER_OF = (W_G, W_F, W_M, W_M)  # the weight row of each pair
+W_G, W_F, W_M = 18, 19, 20  # at the − edge
+W_G_P, W_F_P, W_M_P = 21, 22, 23  # at the + edge
+N_FX = 24
+LAYER_OF = (W_G, W_F, W_M, W_M)  # the weight row of each pair at the − edge (+ 3: + edge)
 
 
 # The passes below run over the faces f = NG − 1 … f1 − 1 from a constant start and index
@@ -167,23 +203,40 @@ def layer_weight(h_layer, threshold, inv_threshold):
     return 1.0 if h_layer >= threshold else h_layer * inv_threshold
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _edge_weight(h_face, t_face, inv_face, h_edge, t_edge, inv_edge):
+    """min(w_face, w_edge) of one layer at one edge (:func:`_layer_weights`)."""
+    return min(layer_weight(h_face, t_face, inv_face), layer_weight(h_edge, t_edge, inv_edge))
+
+
 @borrowing_kernel
-def _layer_weights(g_m, f_m, s_m, w_m, g_p, f_p, s_p, w_p, h_min, wg, wf, wm, f1):
-    """The weights w_L of the grain, fluid and mixture layers at every face from their edge
-    thicknesses on either side (− and +)."""
+def _layer_weights(g_m, f_m, s_m, w_m, g_p, f_p, s_p, w_p, h_min, wg_m, wf_m, wm_m, wg_p,
+                   wf_p, wm_p, f1):
+    """The weights of the grain, fluid and mixture layers at either edge (− and +) of every
+    face: w_L± = min(w_L, min(1, h_L±/T±)), w_L = min(1, H_L/T) the face's weight (H_L the
+    layer's larger edge thickness, T = min(h_min, the thickest layer at the face)) and
+    T± = min(h_min, the edge's thickest layer): a film on one edge only weighs what it holds
+    there, a layer that is its edge's thickest keeps the face's weight."""
     for f in range(NG - 1, f1):
-        hg = max(max(g_m[f], 0.0), max(g_p[f], 0.0))
-        hf = max(max(f_m[f], 0.0), max(f_p[f], 0.0))
-        hmix = max(max(s_m[f], 0.0) + max(w_m[f], 0.0), max(s_p[f], 0.0) + max(w_p[f], 0.0))
-        threshold = min(h_min, max(hg, max(hf, hmix)))
-        inv = 1.0 / threshold  # one division for the three layers
-        wg[f] = layer_weight(hg, threshold, inv)
-        wf[f] = layer_weight(hf, threshold, inv)
-        wm[f] = layer_weight(hmix, threshold, inv)
+        g0, g1 = max(g_m[f], 0.0), max(g_p[f], 0.0)
+        f0, f1_ = max(f_m[f], 0.0), max(f_p[f], 0.0)
+        m0 = max(s_m[f], 0.0) + max(w_m[f], 0.0)
+        m1 = max(s_p[f], 0.0) + max(w_p[f], 0.0)
+        hg, hf, hmix = max(g0, g1), max(f0, f1_), max(m0, m1)
+        t = min(h_min, max(hg, max(hf, hmix)))
+        t0 = min(h_min, max(g0, max(f0, m0)))
+        t1 = min(h_min, max(g1, max(f1_, m1)))
+        inv, inv0, inv1 = 1.0 / t, 1.0 / t0, 1.0 / t1
+        wg_m[f] = _edge_weight(hg, t, inv, g0, t0, inv0)
+        wf_m[f] = _edge_weight(hf, t, inv, f0, t0, inv0)
+        wm_m[f] = _edge_weight(hmix, t, inv, m0, t0, inv0)
+        wg_p[f] = _edge_weight(hg, t, inv, g1, t1, inv1)
+        wf_p[f] = _edge_weight(hf, t, inv, f1_, t1, inv1)
+        wm_p[f] = _edge_weight(hmix, t, inv, m1, t1, inv1)
 
 
 @borrowing_kernel
-def _pair_speeds(hr, qr, hl, ql, c_m, c_p, w, weighted, h_min, u_m, u_p, ap, am, f1):
+def _pair_speeds(hr, qr, hl, ql, c_m, c_p, w_m, w_p, weighted, h_min, u_m, u_p, ap, am, f1):
     """Edge velocities of one pair (desingularised; 0 where it is absent) and its share of the
     one-sided speeds: a⁺ = max(0, ū + w c over the pairs present), a⁻ = min(0, ū − w c)
     (w: the pair's layer weight, read only if ``weighted``; else 1, as where one layer is
@@ -195,8 +248,8 @@ def _pair_speeds(hr, qr, hl, ql, c_m, c_p, w, weighted, h_min, u_m, u_p, ap, am,
         up = desingularised_velocity(hp, ql[f], h_min) if hp > 0.0 else 0.0
         u_m[f] = um
         u_p[f] = up
-        cm = w[f] * c_m[f] if weighted else c_m[f]
-        cp = w[f] * c_p[f] if weighted else c_p[f]
+        cm = w_m[f] * c_m[f] if weighted else c_m[f]
+        cp = w_p[f] * c_p[f] if weighted else c_p[f]
         hi = max(um + cm if hm > 0.0 else 0.0, up + cp if hp > 0.0 else 0.0)
         lo = min(um - cm if hm > 0.0 else 0.0, up - cp if hp > 0.0 else 0.0)
         ap[f] = max(ap[f], hi)
@@ -295,12 +348,14 @@ def _inner_faces(UL, UR, gc_e, h_min, H, HR, speed, present, fx, weighted, fa, f
     if weighted:
         _layer_weights(UR[HG, s:], UR[HF, s:], UR[HS, s:], UR[HW, s:], UL[HG, s + 1:],
                        UL[HF, s + 1:], UL[HS, s + 1:], UL[HW, s + 1:], h_min, fx[W_G, s:],
-                       fx[W_F, s:], fx[W_M, s:], f1)
+                       fx[W_F, s:], fx[W_M, s:], fx[W_G_P, s:], fx[W_F_P, s:], fx[W_M_P, s:],
+                       f1)
     for p in range(NPAIR):
         if present & (1 << p):
             _pair_speeds(UR[2 * p, s:], UR[2 * p + 1, s:], UL[2 * p, s + 1:],
                          UL[2 * p + 1, s + 1:], fx[C_M, s:], fx[C_P, s:],
-                         fx[LAYER_OF[p], s:], weighted, h_min, fx[U_M + p, s:],
+                         fx[LAYER_OF[p], s:], fx[LAYER_OF[p] + 3, s:], weighted, h_min,
+                         fx[U_M + p, s:],
                          fx[U_P + p, s:], ap, am, f1)
     _face_weights(ap, am, speed[s:], inv, f1)
     for p in range(NPAIR):

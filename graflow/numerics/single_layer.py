@@ -50,6 +50,29 @@ def reconstruct(h, q, theta, hl, hr, ql, qr, u):
     n_tot = h.shape[0]
     for j in range(n_tot):
         u[j] = q[j] / h[j] if h[j] > 0.0 else 0.0
+    _clipped_edges(h, q, theta, hl, hr, ql, qr, u)
+
+
+@borrowing_kernel
+def reconstruct_films(h, q, theta, hl, hr, ql, qr, u, film_w):
+    """:func:`reconstruct` with the clipping range taken from the velocities q/h · w_j of the
+    cells, ``film_w`` the film weight w_j ∈ [0, 1] of the cell's layer
+    (:func:`graflow.numerics.multilayer.film_weights`: 1 unless the layer is thinner than
+    its cell's thickest layer and h_min, → 0 with its thickness): the range then depends
+    continuously on a vanishing film, whose velocity tends to that of an empty cell (0),
+    instead of being the film's q/h however thin it is. Used on the two-phase path where two
+    layers or more are present (docs/two-phase.md, Section 6)."""
+    n_tot = h.shape[0]
+    for j in range(n_tot):
+        hj = h[j]
+        u[j] = q[j] / hj * film_w[j] if hj > 0.0 else 0.0
+    _clipped_edges(h, q, theta, hl, hr, ql, qr, u)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _clipped_edges(h, q, theta, hl, hr, ql, qr, u):
+    """The limited edges of :func:`reconstruct` from the clipping velocities ``u``."""
+    n_tot = h.shape[0]
     for j in range(1, n_tot - 1):
         dh = 0.5 * limited_difference(h[j - 1], h[j], h[j + 1], theta)
         dq = 0.5 * limited_difference(q[j - 1], q[j], q[j + 1], theta)

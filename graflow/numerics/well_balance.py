@@ -63,7 +63,7 @@ from numba import njit
 from graflow.jit import borrowing_kernel
 from graflow.numerics.boundary import NG
 from graflow.numerics.reconstruction import limited_difference
-from graflow.numerics.single_layer import reconstruct
+from graflow.numerics.single_layer import reconstruct, reconstruct_films
 
 # rows of the bed coefficients (cell arrays, ghosts included): c = A_C h + B_C (curvature part
 # of the rest profile at the neighbours), s = A_S h + B_S (its slope per cell), the face
@@ -176,15 +176,26 @@ def _curved_edges(h_m, h_j, h_p, theta, a_c, b_c, a_l, b_l, a_r, b_r):
 
 
 @borrowing_kernel
-def _curved_span(h, q, u, a_c, b_c, a_l, b_l, a_r, b_r, theta, hl, hr, ql, qr, m):
+def _curved_span(h, q, u, a_c, b_c, a_l, b_l, a_r, b_r, theta, hl, hr, ql, qr, m, film_w):
     """Equilibrium-corrected edges of m consecutive cells (views: cell k of the edge and
     coefficient rows is entry k + 1 of h, q, u), where they apply; the plain edges
-    elsewhere stay."""
+    elsewhere stay. With ``film_w`` (the two-phase path, two layers or more present: the
+    cells' film weights of single_layer.reconstruct_films, views as h) the correction is
+    weighed by the smaller weight of the two neighbours instead of being switched on by any
+    thickness there: a vanishing film next to the cell then changes its edges by a
+    vanishing amount."""
     for k in range(m):
         ok, h_l, h_r = _curved_edges(h[k], h[k + 1], h[k + 2], theta, a_c[k], b_c[k],
                                      a_l[k], b_l[k], a_r[k], b_r[k])
         q_l, q_r = _edge_momenta(q[k], q[k + 1], q[k + 2], u[k], u[k + 1], u[k + 2], theta,
                                  h_l, h_r)
+        if film_w is not None:
+            f = min(film_w[k], film_w[k + 2])
+            if f < 1.0 and ok:
+                h_l = hl[k] + f * (h_l - hl[k])
+                h_r = hr[k] + f * (h_r - hr[k])
+                q_l = ql[k] + f * (q_l - ql[k])
+                q_r = qr[k] + f * (q_r - qr[k])
         hl[k] = h_l if ok else hl[k]
         hr[k] = h_r if ok else hr[k]
         ql[k] = q_l if ok else ql[k]
@@ -193,13 +204,18 @@ def _curved_span(h, q, u, a_c, b_c, a_l, b_l, a_r, b_r, theta, hl, hr, ql, qr, m
 
 @borrowing_kernel
 def reconstruct_balanced(h, q, theta, wb, var_idx, n_var, offset, gs_c, gc_e, dx, shore,
-                         hl, hr, ql, qr, u):
+                         hl, hr, ql, qr, u, film_w=None):
     """:func:`graflow.numerics.single_layer.reconstruct`, then the equilibrium-corrected
     edges of the cells where ζ varies (``var_idx[:n_var]``, indices of the full arrays; the
     arrays passed here are views starting at ``offset``) and, with ``shore`` (a fluid on a
     slope), the shoreline cells; see the module notes. Only cells near a varying bed or a
     wet/dry transition cost more than the plain reconstruction."""
-    reconstruct(h, q, theta, hl, hr, ql, qr, u)  # also fills u with the cell velocities
+    # also fills u with the cells' clipping velocities (weighed by film_w where given:
+    # single_layer.reconstruct_films)
+    if film_w is not None:
+        reconstruct_films(h, q, theta, hl, hr, ql, qr, u, film_w)
+    else:
+        reconstruct(h, q, theta, hl, hr, ql, qr, u)
     n_tot = h.shape[0]
     if n_var > 0:
         # the cells from the first to the last where ζ varies (between them the
@@ -209,9 +225,14 @@ def reconstruct_balanced(h, q, theta, wb, var_idx, n_var, offset, gs_c, gc_e, dx
         s1 = min(var_idx[n_var - 1] - offset + 1, n_tot - 1)
         if s1 > s0:
             a = s0 - 1
-            _curved_span(h[a:], q[a:], u[a:], wb[A_C, s0:], wb[B_C, s0:], wb[A_L, s0:],
-                         wb[B_L, s0:], wb[A_R, s0:], wb[B_R, s0:], theta, hl[s0:], hr[s0:],
-                         ql[s0:], qr[s0:], s1 - s0)
+            if film_w is not None:
+                _curved_span(h[a:], q[a:], u[a:], wb[A_C, s0:], wb[B_C, s0:],
+                             wb[A_L, s0:], wb[B_L, s0:], wb[A_R, s0:], wb[B_R, s0:], theta,
+                             hl[s0:], hr[s0:], ql[s0:], qr[s0:], s1 - s0, film_w[a:])
+            else:
+                _curved_span(h[a:], q[a:], u[a:], wb[A_C, s0:], wb[B_C, s0:],
+                             wb[A_L, s0:], wb[B_L, s0:], wb[A_R, s0:], wb[B_R, s0:], theta,
+                             hl[s0:], hr[s0:], ql[s0:], qr[s0:], s1 - s0, None)
     if not shore:
         return
     for i in range(n_tot - 1):

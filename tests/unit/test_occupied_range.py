@@ -106,7 +106,8 @@ def test_fluxes_over_the_held_faces_equal_the_full_sweep():
         R, speed, fx = np.zeros(N_TOT), np.zeros(N_TOT), np.zeros((N_FX, N_TOT))
         present = reconstruct_stack(U, 1.3, UL, UR, np.zeros(N_TOT), 0, 1, N_TOT - 1,
                                     np.zeros((8, N_TOT)), np.zeros(N_TOT, dtype=np.int64), 0,
-                                    np.zeros(N_TOT), gc, 1.0 / N)
+                                    np.zeros(N_TOT), gc, 1.0 / N, 1e-3,
+                                    np.zeros(N_TOT))
         fluxes_stack(UL, UR, gc, 1e-3, WALL, WALL, H, R, speed, present, fx, 0, a, b)
         results.append((H[:, faces].copy(), R[faces].copy(), speed[faces].copy()))
     for x, y in zip(*results):

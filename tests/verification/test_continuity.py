@@ -199,10 +199,6 @@ def test_the_wall_face_speed_is_continuous_in_a_film():
         assert F[0] == 0.0 and F[2] == 0.0  # a wall carries no mass
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 11, part 4: a film on one edge of a face adds the face's layer weight times c "
-    "whatever its thickness (docs/two-phase.md, Section 6, 'Where round-off is amplified'); "
-    "fixed on branch wip-face-continuity, not adopted (dense 0.5 mm column's dt order)"))
 def test_a_film_on_one_edge_changes_the_face_continuously():
     # grains with 0.2 mm of water moving at 2 m/s on the − edge, grains only on the + edge,
     # and a film ε of resting water added on the + edge: as ε → 0 the face must tend to the
