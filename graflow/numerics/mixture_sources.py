@@ -28,7 +28,7 @@ from graflow.numerics.rows import HF, HG, HS, HW, QF, QG, QS, QW
 from graflow.physics.laws import COULOMB, MU_I, MU_IV  # noqa: F401
 from graflow.physics.friction import (coulomb_velocity, manning_velocity, mu_i_velocity)
 from graflow.physics.coupled_friction import coupled_mu_iv_speed
-from graflow.physics.dilatancy import (contact_pressure,
+from graflow.physics.dilatancy import (contact_pressure, dilatancy_weight,
                                        equilibrium_volume_fraction, pore_pressure_per_speed,
                                        relaxation_slope, relaxed_volume_fraction,
                                        shear_thickness)
@@ -249,19 +249,27 @@ def bed_pressure(e, gc, kappa, u_wall, p):
     p_extra = _extra_load(e, gc, kappa, p)
     pc, tp, pe = contact_pressure(hm, shear_thickness(hm, hg, p.diameter), hs / hm, us,
                                   p_extra, p.rho_s, p.rho_f, gc, p.eta, p.diameter,
-                                  p.phi_c, p.phi_lo, p.k2, p.k3, p.k4,
+                                  p.phi_c, p.phi_lo, p.k2, p.k3,
+                                  p.k4 * dilatancy_weight(hm, _dilatancy_onset(p)),
                                   dilatancy_active(e, p))
     return pc, tp, pe, p_extra
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _dilatancy_onset(p):
+    """h_on = max(h_min, d) [m]: the mixture thickness up to which there is no dilatancy."""
+    return max(p.h_min, p.diameter)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def dilatancy_active(e, p):
     """Whether the cell's mixture dilates or compacts (Eqs. 72–80): dilatancy on, a mixture
     thicker than h_min and than one grain diameter d (a sub-grain film has no skeleton to
-    dilate: graflow's closure, docs/two-phase.md Section 4), holding both phases."""
+    dilate: graflow's closure, docs/two-phase.md Section 4), holding both phases. Above that
+    thickness the dilatancy fades in (graflow.physics.dilatancy.dilatancy_weight)."""
     hs, hw = e[HS], e[HW]
     return (p.dilatancy > 0.5 and hs > 0.0 and hw > 0.0
-            and hs + hw > max(p.h_min, p.diameter))
+            and hs + hw > _dilatancy_onset(p))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -302,7 +310,8 @@ def dilatancy_relaxation(e, dt, gc, kappa, u_wall, p):
     phi_star = equilibrium_volume_fraction(hm, h_sh, phi0, us, p_extra, p.rho_s,
                                            p.rho_f, gc, p.eta, p.phi_c, p.phi_lo,
                                            p.k2)
-    rate = 3.0 * abs(us) / h_sh * relaxation_slope(tp, phi0, phi_star, p.k3)
+    rate = (3.0 * abs(us) / h_sh * dilatancy_weight(hm, _dilatancy_onset(p))
+            * relaxation_slope(tp, phi0, phi_star, p.k3))
     phi1 = min(relaxed_volume_fraction(phi0, phi_star, rate, dt), p.phi_max)
     if phi1 != phi0:
         move_to_fraction(e, phi1, p.phi_g)
@@ -338,14 +347,16 @@ SOLVED, FIXED_LOAD, COUPLED = 0, 1, 2
 
 @njit(cache=True, inline="always", error_model="numpy")
 def feedback_coefficients(hg, hs, hw, p):
-    """(φ^s, e1, q, h_γ) of a dilating mixture: its solid fraction, e1 = E/|ū^s| [Pa s m-1]
+    """(φ^s, e1, q, r1) of a dilating mixture: its solid fraction, e1 = w E/|ū^s| [Pa s m-1]
     of Eq. 80 (graflow.physics.dilatancy.pore_pressure_per_speed), q = 3η/h_γ [Pa s m-1]
-    (Iv = q |ū^s|/p_c) and the shear thickness h_γ."""
+    (Iv = q |ū^s|/p_c) and r1 = 3 w/h_γ [m-1], the relaxation's shear rate per unit speed;
+    h_γ the shear thickness, w the dilatancy weight (graflow.physics.dilatancy)."""
     hm = hs + hw
     phi = hs / hm
     h_sh = shear_thickness(hm, hg, p.diameter)
-    return (phi, pore_pressure_per_speed(hm, phi, p.eta, p.diameter, p.k4),
-            3.0 * p.eta / h_sh, h_sh)
+    w = dilatancy_weight(hm, _dilatancy_onset(p))
+    return (phi, pore_pressure_per_speed(hm, phi, p.eta, p.diameter, p.k4) * w,
+            3.0 * p.eta / h_sh, 3.0 * w / h_sh)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -353,13 +364,13 @@ def coupled_friction_speed(e, u_rel, x0, a_dt, dt, p):
     """|ū^s − u_b| after the basal friction of mode :data:`COUPLED` of one cell
     (graflow.physics.coupled_friction.coupled_mu_iv_speed on the cell's coefficients;
     Coulomb: μ = tanδ without rate terms; the relaxation over ``dt``)."""
-    phi, e1, q, h_sh = feedback_coefficients(e[HG], e[HS], e[HW], p)
+    phi, e1, q, shear = feedback_coefficients(e[HG], e[HS], e[HW], p)
     coulomb = int(p.mix_law) == COULOMB
     mu1 = p.mix_tan_delta if coulomb else p.mix_mu1
     return coupled_mu_iv_speed(abs(u_rel), a_dt, x0, e1, p.k3 * (phi - p.phi_c),
                                p.k3, p.k2 * q, q, phi, p.phi_c, p.phi_lo, mu1,
                                mu1 if coulomb else p.mix_mu2, p.mix_i0,
-                               0.0 if coulomb else 1.0, p.phi_max, 3.0 / h_sh, dt)
+                               0.0 if coulomb else 1.0, p.phi_max, shear, dt)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

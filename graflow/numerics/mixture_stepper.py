@@ -157,13 +157,13 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
     at the velocities before the friction)."""
     for k in range(count):
         j = int(kf[C_CELL, k])
-        phi, e1, q, h_sh = feedback_coefficients(Uout[HG, j], Uout[HS, j], Uout[HW, j], p)
+        phi, e1, q, shear = feedback_coefficients(Uout[HG, j], Uout[HS, j], Uout[HW, j], p)
         kf[C_W, k] = abs(kf[C_U, k])
         kf[C_E1, k] = e1
         kf[C_K2Q, k] = p.k2 * q
         kf[C_Q, k] = q
         kf[C_PHI, k] = phi
-        kf[C_SHEAR, k] = 3.0 / h_sh
+        kf[C_SHEAR, k] = shear
     coulomb = int(p.mix_law) == COULOMB
     # Coulomb: μ = tanδ without rate terms (μ1 = μ2 = tanδ, no I0)
     mu1 = p.mix_tan_delta if coulomb else p.mix_mu1

@@ -16,6 +16,11 @@ reference form; the solver uses these, which differ in four documented ways
    law of Pailha & Pouliquen (2009) is a small-Iv expansion and falls below zero at Iv > φ^c/K2.
 4. **Effective stress ≥ 0.** p_c ≥ 0: the excess pore pressure at most liquefies the bed
    contacts (p_e ≤ the buoyant overburden P0 + p_extra).
+5. **Dilatancy fades in with the thickness.** A mixture not thicker than h_on = max(h_min, d)
+   does not dilate (a sub-grain film has no skeleton); above it the pore-pressure coefficient
+   E and the relaxation rate carry the weight :func:`dilatancy_weight`, which rises linearly
+   from 0 at h_on to 1 at 2 h_on, so that the sources are continuous in h^m (a hard switch at
+   h_on made the answer jump where a thinning tail crossed it, docs/two-phase.md Section 6).
 
 The dilatancy transfer M^s, M^f (Eqs. 75, 78) changes φ^s at the rate
 dφ^s/dt = −γ̇ φ^s tanψ whichever phase moves (fluid in or out, grains up or back down), with
@@ -46,6 +51,15 @@ def _clamped_equilibrium(load, visc, phi_c, phi_lo):
     if load <= 0.0:
         return phi_lo if visc > 0.0 else phi_c
     return min(max(phi_c - visc / load, phi_lo), phi_c)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def dilatancy_weight(hm, h_on):
+    """w = min(max(h^m/h_on − 1, 0), 1) [-]: the share of the dilatancy (the pore-pressure
+    coefficient E of Eq. 80 and the relaxation rate of Eqs. 73–78) that a mixture of
+    thickness ``hm`` has, with h_on = max(h_min, d) the thickness up to which it has none;
+    continuous in h^m, 1 from 2 h_on on."""
+    return min(max(hm / h_on - 1.0, 0.0), 1.0)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from graflow.physics.dilatancy import contact_pressure, shear_thickness
+from graflow.physics.dilatancy import contact_pressure, dilatancy_weight, shear_thickness
 from graflow.physics.mixture import drag_coefficient, mu_of_viscous_number
 
 
@@ -40,7 +40,12 @@ class UniformMixture:
         p_extra = self.rho_s * self.phi_g * y[0] * self.gc
         return contact_pressure(hm, self.shear_thickness(y), hs / hm, us, p_extra, self.rho_s,
                                 self.rho_f, self.gc, self.eta, self.d, self.phi_c, self.phi_lo,
-                                self.k2, self.k3, self.k4, self.dilatancy)
+                                self.k2, self.k3, self.k4 * self.weight(y), self.dilatancy)
+
+    def weight(self, y):
+        """The dilatancy weight of graflow.physics.dilatancy (h_on = d: these layers are
+        thicker than h_min)."""
+        return dilatancy_weight(y[4] + y[6], self.d)
 
     def rhs(self, _t, y):
         hg, hf, hs, hw = y[0], y[2], y[4], y[6]
@@ -55,7 +60,8 @@ class UniformMixture:
         # gravity on every layer and phase
         dy[1], dy[3], dy[5], dy[7] = self.gs * hg, self.gs * hf, self.gs * hs, self.gs * hw
         # mass transfer (Eqs. 75, 78 with ∂x(...) = 0), momentum from the layer it leaves
-        s_rate = 3.0 * abs(us) * hm / h_shear * tan_psi  # h^m γ̇ tanψ, γ̇ = 3|ū^s|/h_γ
+        # h^m γ̇ tanψ, γ̇ = 3|ū^s|/h_γ, with the dilatancy weight
+        s_rate = 3.0 * abs(us) * hm / h_shear * tan_psi * self.weight(y)
         if s_rate > 0 and hf > 0:
             dy[2] -= s_rate; dy[3] -= s_rate * uf; dy[6] += s_rate; dy[7] += s_rate * uf
         elif s_rate > 0:
