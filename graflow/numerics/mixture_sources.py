@@ -374,26 +374,62 @@ def coupled_friction_speed(e, u_rel, x0, a_dt, dt, p):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _under_saturated_interface(e, dt, gc, kappa, ug, us, p):
-    """The friction between the pure-grain layer and the mixture grains under it (Eqs.
-    48–49 with μ^i of Eqs. 82, 84) on their slip w = ū^g − ū^s, implicit with the stopping rule, the normal load
-    of the grain layer, momentum conserved (and the slip bounded by the internal wave speed
-    where ``slip_limit``); returns ``(ug, us, locked)``, locked where the slip stopped."""
-    hg, hs, hw = e[HG], e[HS], e[HW]
-    hm = hs + hw
+def _under_saturated_interface(e, gc, kappa, ug, us, p):
+    """The candidate of the friction between the pure-grain layer and the mixture grains
+    under it (Eqs. 48–49): both locked, moving as one body with their joint momentum, so
+    that the basal friction decelerates the two together; :func:`_grain_layer_slip` decides
+    after the basal friction whether the interface can hold that. Returns
+    ``(us, locked)``: the joint velocity and whether the candidate applies (a grain layer
+    with a normal load on mixture grains)."""
+    hg, hs = e[HG], e[HS]
     mg = p.phi_g * hg
     normal = gc + kappa * ug * ug
-    locked = False
     if normal > 0.0 and hs > 0.0:
-        w = _grain_friction(int(p.grain_law), ug - us, hg, dt, normal, p, 1.0 + mg / hs)
-        if p.slip_limit > 0.5:
-            w = _hyperbolic_slip(w, gc, p.phi_g * p.rho_s,
-                                 p.rho_s * hs / hm + p.rho_f * hw / hm, hg + hm)
-        mom = mg * ug + hs * us
-        us = (mom - mg * w) / (mg + hs)
-        ug = us + w
-        locked = w == 0.0
-    return ug, us, locked
+        return (mg * ug + hs * us) / (mg + hs), True
+    return us, False
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _grain_layer_slip(e, dt, gc, kappa, ug, us_lower, v, uw, share, u_wall, p):
+    """The interface friction of a grain layer over mixture grains (Eqs. 48–49 with μ^i of
+    Eqs. 82, 84), solved jointly with the basal friction of the mixture grains: ``v`` is the
+    velocity the basal friction gave both locked together (:func:`_under_saturated_interface`),
+    ``ug`` and ``us_lower`` their velocities before. They stay locked iff the interface
+    can give the grain layer the change ug → v, i.e. iff the slip w = g (ug − v), g = 1 +
+    m^g/m^l, stops under the interface friction in the step (|ug − v| ≤ Δt μ1 normal); else
+    the slip that friction leaves, w', sets the interface impulse m^g (w − w')/g, and the
+    mixture grains (with the drag-coupled fluid, mass m^l) take it and then their own basal
+    friction alone. At the lock boundary both give ug = us = v: the result is continuous in
+    the state (a lock decided on the interface alone, before the basal friction, made it
+    jump: docs/two-phase.md Section 6). Returns ``(ug, us, locked)``."""
+    hg, hs, hw = e[HG], e[HS], e[HW]
+    mg = p.phi_g * hg
+    c = share * p.rho_f * hw * p.inv_rho_s
+    m_l = hs + c
+    gain = 1.0 + mg / m_l
+    normal = gc + kappa * ug * ug
+    w = gain * (ug - v)
+    w1 = _grain_friction(int(p.grain_law), w, hg, dt, normal, p, gain)
+    if w1 == 0.0:
+        return v, v, True
+    if p.slip_limit > 0.5:
+        hm = hs + hw
+        w1 = _hyperbolic_slip(w1, gc, p.phi_g * p.rho_s,
+                              p.rho_s * hs / hm + p.rho_f * hw / hm, hg + hm)
+    impulse = (w - w1) / gain  # the grain layer's velocity change
+    p_b = buoyant_weight(e, gc, p)
+    # the load as the candidate had it (its curvature part at the joint velocity), so that
+    # the basal friction is the same function of the new speed at the lock boundary
+    us_joint, _ = _under_saturated_interface(e, gc, kappa, ug, us_lower, p)
+    _, load, load_m, _, m_tot = _drag_coupled_velocity(e, dt, kappa, p_b, ug, us_joint, uw,
+                                                       False, gc, p)
+    u_in = (hs * us_lower + c * uw + impulse * mg) / m_tot
+    us = u_in
+    if load > 0.0:
+        mode, us, u_rel, load_m, c_v, x0, a_dt = _basal_mode(e, dt, gc, p_b, u_in, load,
+                                                             load_m, m_tot, u_wall, p)
+        us = _scalar_basal(e, dt, mode, us, u_rel, load_m, c_v, x0, a_dt, u_wall, p)
+    return ug - impulse, us, False
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -475,11 +511,46 @@ def _needs_coupled_solve(e, gc, p_b, load, u_rel, p):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _basal_mode(e, dt, gc, p_b, u_star, load, load_m, m_tot, u_wall, p):
+    """What the basal friction of the mixture grains (velocity ``u_star`` with the drag-coupled
+    fluid, mass ``m_tot``, ``load`` > 0) needs: ``(mode, us, u_rel, load_m, c_v, x0, a_dt)``
+    as :func:`friction_before_basal` returns them (Coulomb without dilatancy: solved here)."""
+    if dilatancy_active(e, p):
+        coupled, x0 = _needs_coupled_solve(e, gc, p_b, load, u_star - u_wall, p)
+        if coupled:
+            return (COUPLED, u_star, u_star - u_wall, 0.0, 0.0, x0,
+                    dt * p.inv_rho_s / m_tot)
+    if int(p.mix_law) == COULOMB:
+        return (SOLVED, coulomb_velocity(u_star - u_wall, dt, load_m, p.mix_tan_delta)
+                + u_wall, 0.0, 0.0, 0.0, 0.0, 0.0)
+    # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h_γ (Eq. 85 on the shear thickness, as the dilatancy)
+    # and p the whole normal stress the grain contacts carry (ρ^s · load, the p_c of the
+    # dilatancy), so that μ p stays finite as p → 0
+    h_sh = shear_thickness(e[HS] + e[HW], e[HG], p.diameter)
+    c_v = 3.0 * p.eta / (h_sh * p.rho_s * load)
+    return FIXED_LOAD, u_star, u_star - u_wall, load_m, c_v, 0.0, 0.0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _scalar_basal(e, dt, mode, us, u_rel, load_m, c_v, x0, a_dt, u_wall, p):
+    """The mixture grains' velocity after the basal friction :func:`_basal_mode` set up,
+    solved for this cell alone (the same arithmetic as the batch solves)."""
+    if mode == FIXED_LOAD:
+        return mu_iv_velocity(u_rel, dt, load_m, c_v, p.mix_mu1, p.mix_mu2, p.mix_i0,
+                              p.phi_c) + u_wall
+    if mode == COUPLED:
+        return (math.copysign(coupled_friction_speed(e, u_rel, x0, a_dt, dt, p), u_rel)
+                + u_wall)
+    return us
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     """:func:`layer_friction` up to the mixture grains' basal friction: the interfaces, the
     Manning friction of the mixture fluid, the drag share and, where it is closed here, the
     basal friction itself. Returns ``(ug, uf, us, uw, share, locked, mode, u_rel, load_m,
-    c_v, x0, a_dt)``; ``mode`` says what is left of the basal friction of the mixture grains:
+    c_v, x0, a_dt, us_lower)``, ``us_lower`` the mixture grains' own velocity where the grain
+    layer is ``locked`` to them (the candidate of :func:`_under_saturated_interface`); ``mode`` says what is left of the basal friction of the mixture grains:
 
     - :data:`SOLVED`: nothing (``us`` is the velocity after it);
     - :data:`FIXED_LOAD`: the μ(Iv) friction (Eq. 86) at the fixed load, on the velocity
@@ -494,54 +565,48 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     hm = hs + hw
     ug, uf, us, uw = _vel(hg, e[QG]), _vel(hf, e[QF]), _vel(hs, e[QS]), _vel(hw, e[QW])
     mixture = hm > p.h_min
-    locked = False
-    if mixture and hg > 0.0:
-        ug, us, locked = _under_saturated_interface(e, dt, gc, kappa, ug, us, p)
+    locked = mixture and hg > 0.0
     if mixture and hf > 0.0:
         uf, us, uw = _over_saturated_interface(e, dt, gc, uf, us, uw, k_fluid, p)
     if hw > 0.0 and k_mix > 0.0:
         uw = manning_velocity(uw - u_wall, dt, k_mix) + u_wall
+    us_lower = us
+    if locked:  # the joint velocity of the candidate
+        us, locked = _under_saturated_interface(e, gc, kappa, ug, us, p)
     share = 0.0
     if hs > 0.0:
         # basal friction of the mixture grains (Eq. 49/64) with the drag; with the grain
-        # layer locked to them both decelerate together; then the fluid follows,
-        # ū^f' = ū^f + s (ū^s' − ū^f) (friction_after_basal)
+        # layer locked to them both decelerate together (the lock is tested after it,
+        # _grain_layer_slip); then the fluid follows, ū^f' = ū^f + s (ū^s' − ū^f)
+        # (friction_after_basal)
         u_star, load, load_m, share, m_tot = _drag_coupled_velocity(e, dt, kappa, p_b, ug, us,
                                                                     uw, locked, gc, p)
         if load > 0.0:
-            if dilatancy_active(e, p):
-                coupled, x0 = _needs_coupled_solve(e, gc, p_b, load, u_star - u_wall, p)
-                if coupled:
-                    return (ug, uf, u_star, uw, share, locked, COUPLED, u_star - u_wall, 0.0,
-                            0.0, x0, dt * p.inv_rho_s / m_tot)
-            if int(p.mix_law) == COULOMB:
-                us = (coulomb_velocity(u_star - u_wall, dt, load_m, p.mix_tan_delta)
-                      + u_wall)
-            else:
-                # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h_γ (Eq. 85 on the shear thickness, as
-                # the dilatancy) and p the whole normal stress the grain contacts carry
-                # (ρ^s · load, the p_c of the dilatancy), so that μ p stays finite as p → 0
-                h_sh = shear_thickness(hm, hg, p.diameter)
-                c_v = 3.0 * p.eta / (h_sh * p.rho_s * load)
-                return (ug, uf, u_star, uw, share, locked, FIXED_LOAD, u_star - u_wall,
-                        load_m, c_v, 0.0, 0.0)
-        else:
-            us = u_star
-    return ug, uf, us, uw, share, locked, SOLVED, 0.0, 0.0, 0.0, 0.0, 0.0
+            mode, us, u_rel, load_m, c_v, x0, a_dt = _basal_mode(e, dt, gc, p_b, u_star,
+                                                                 load, load_m, m_tot,
+                                                                 u_wall, p)
+            return (ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt,
+                    us_lower)
+        us = u_star
+    return ug, uf, us, uw, share, locked, SOLVED, 0.0, 0.0, 0.0, 0.0, 0.0, us_lower
 
 
 @borrowing_kernel
-def friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_fluid, u_wall,
-                         p):
+def friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, us_lower, k_fluid,
+                         u_wall, p):
     """The end of :func:`layer_friction` once the mixture grains' velocity ``us`` is known
-    (from :func:`friction_before_basal` or the μ(Iv) solve it asks for): the mixture fluid
-    follows its grains through the drag, a locked grain layer moves with them, and the pure
-    layers of a cell without a mixture feel the basal friction; writes the momenta into e."""
+    (from :func:`friction_before_basal` or the μ(Iv) solve it asks for): where the grain layer
+    was locked to them, whether it stays locked (:func:`_grain_layer_slip`, ``us_lower`` the
+    mixture grains' velocity before); the mixture fluid follows its grains through the drag,
+    a locked grain layer moves with them, and the pure layers of a cell without a mixture
+    feel the basal friction; writes the momenta into e and returns whether the grain layer
+    stayed locked."""
     hg, hf, hs, hw = e[HG], e[HF], e[HS], e[HW]
+    if locked:
+        ug, us, locked = _grain_layer_slip(e, dt, gc, kappa, ug, us_lower, us, uw, share,
+                                           u_wall, p)
     if share > 0.0:
         uw += (us - uw) * share
-    if locked:
-        ug = us
     if not hs + hw > p.h_min:  # basal friction relative to the (moving) bed
         if hg > 0.0:
             normal = gc + kappa * ug * ug
@@ -554,6 +619,7 @@ def friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_flui
     e[QF] = hf * uf
     e[QS] = hs * us
     e[QW] = hw * uw
+    return locked
 
 
 @borrowing_kernel
@@ -567,11 +633,8 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
 
     ``p_b`` particle basal pressure [Pa] (Eq. 80), ``k_fluid``/``k_mix`` Manning coefficients
     [m-1] of the pure fluid and of the mixture fluid (Eq. 87). Returns nothing; edits e."""
-    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt = (
+    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt, us_lower = (
         friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p))
-    if mode == FIXED_LOAD:
-        us = mu_iv_velocity(u_rel, dt, load_m, c_v, p.mix_mu1, p.mix_mu2, p.mix_i0,
-                            p.phi_c) + u_wall
-    elif mode == COUPLED:
-        us = math.copysign(coupled_friction_speed(e, u_rel, x0, a_dt, dt, p), u_rel) + u_wall
-    friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, k_fluid, u_wall, p)
+    us = _scalar_basal(e, dt, mode, us, u_rel, load_m, c_v, x0, a_dt, u_wall, p)
+    friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, us_lower, k_fluid,
+                         u_wall, p)

@@ -46,16 +46,16 @@ OK, NEGATIVE_THICKNESS, NAN_THICKNESS, NAN_MOMENTUM = 0, 1, 2, 3
 # μ(Iv) basal friction is solved together: cell index, the solve's inputs and output, and
 # the velocities, drag share and locking that friction_after_basal needs
 KF_FLUID, KF_MIX = 0, 1
-B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED = range(2, 12)
+B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED, B_US = range(2, 13)
 # then the batch of cells whose basal friction takes the contact pressure at the new speed
 # (mode COUPLED of friction_before_basal): cell index, the signed velocity relative to the
 # bed, the solve's inputs (physics.coupled_friction.coupled_mu_iv_speeds), its scratch and
 # output, and what friction_after_basal needs
 (C_CELL, C_U, C_W, C_ADT, C_X0, C_E1, C_K2Q, C_Q, C_PHI, C_SHEAR, C_S, C_LO, C_HI, C_STATE,
- C_OUT, C_PHI1, C_UG, C_UF, C_UW, C_SHARE, C_LOCKED) = range(12, 33)
-N_KF = 33
-assert (B_UF, B_UW, B_SHARE, B_LOCKED) == tuple(range(B_UG + 1, B_UG + 5))
-assert (C_UF, C_UW, C_SHARE, C_LOCKED) == tuple(range(C_UG + 1, C_UG + 5))
+ C_OUT, C_PHI1, C_UG, C_UF, C_UW, C_SHARE, C_LOCKED, C_US) = range(13, 35)
+N_KF = 35
+assert (B_UF, B_UW, B_SHARE, B_LOCKED, B_US) == tuple(range(B_UG + 1, B_UG + 6))
+assert (C_UF, C_UW, C_SHARE, C_LOCKED, C_US) == tuple(range(C_UG + 1, C_UG + 6))
 from graflow.numerics.stepper import POSITIVITY_CFL, SPEED_TOL, cells_around  # noqa: E402
 
 
@@ -114,14 +114,16 @@ def _occupied_range(U, U0, ng, n):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _keep_for_after_basal(kf, row, k, ug, uf, uw, share, locked):
-    """Store what friction_after_basal needs for batch entry k in the five rows of kf from
-    ``row`` (B_UG … B_LOCKED or C_UG … C_LOCKED: velocities, drag share, locking)."""
+def _keep_for_after_basal(kf, row, k, ug, uf, uw, share, locked, us_lower):
+    """Store what friction_after_basal needs for batch entry k in the six rows of kf from
+    ``row`` (B_UG … B_US or C_UG … C_US: velocities, drag share, locking, the mixture
+    grains' own velocity)."""
     kf[row, k] = ug
     kf[row + 1, k] = uf
     kf[row + 2, k] = uw
     kf[row + 3, k] = share
     kf[row + 4, k] = 1.0 if locked else 0.0
+    kf[row + 5, k] = us_lower
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -136,9 +138,13 @@ def _finish_batch_entry(Uout, e, j, kf, row, k, us_rel, phi0, phi1, dt, gc_c, ka
     for r in range(ROWS):
         e[r] = Uout[r, j]
     u_wall = geo[GEO_U_WALL, j]
-    friction_after_basal(e, dt, gc_c[j], kappa_c[j], kf[row, k], kf[row + 1, k],
-                         us_rel + u_wall, kf[row + 2, k], kf[row + 3, k], kf[row + 4, k] > 0.5,
-                         kf[KF_FLUID, j] if manning else 0.0, u_wall, p)
+    was_locked = kf[row + 4, k] > 0.5
+    locked = friction_after_basal(e, dt, gc_c[j], kappa_c[j], kf[row, k], kf[row + 1, k],
+                                  us_rel + u_wall, kf[row + 2, k], kf[row + 3, k], was_locked,
+                                  kf[row + 5, k], kf[KF_FLUID, j] if manning else 0.0,
+                                  u_wall, p)
+    if was_locked and not locked:
+        phi1 = -1.0  # the solve's φ^s was that of the locked pair: relax at the new speed
     if phi1 < 0.0:
         dilatancy_relaxation(e, dt, gc_c[j], kappa_c[j], u_wall, p)
     elif phi1 != phi0:
@@ -296,25 +302,25 @@ def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, cou
                          if hm_e > 0.0 else 0.0)
     k_fluid = kf[KF_FLUID, j] if manning else 0.0
     k_mix = kf[KF_MIX, j] if manning else 0.0
-    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt = (
+    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt, us_lower = (
         friction_before_basal(e, dt_f, gc, kappa, p_b, k_fluid, k_mix, u_wall, p))
     if mode == FIXED_LOAD:  # the μ(Iv) basal friction: solved for all such cells at once
         kf[B_CELL, batch] = j
         kf[B_U, batch] = u_rel
         kf[B_LOAD, batch] = load_m
         kf[B_CV, batch] = c_v
-        _keep_for_after_basal(kf, B_UG, batch, ug, uf, uw, share, locked)
+        _keep_for_after_basal(kf, B_UG, batch, ug, uf, uw, share, locked, us_lower)
         batch += 1
     elif mode == COUPLED:  # the friction at the new speed: also solved at once
         kf[C_CELL, coupled] = j
         kf[C_U, coupled] = u_rel
         kf[C_X0, coupled] = x0
         kf[C_ADT, coupled] = a_dt
-        _keep_for_after_basal(kf, C_UG, coupled, ug, uf, uw, share, locked)
+        _keep_for_after_basal(kf, C_UG, coupled, ug, uf, uw, share, locked, us_lower)
         coupled += 1
     else:
-        friction_after_basal(e, dt_f, gc, kappa, ug, uf, us, uw, share, locked, k_fluid,
-                             u_wall, p)
+        friction_after_basal(e, dt_f, gc, kappa, ug, uf, us, uw, share, locked, us_lower,
+                             k_fluid, u_wall, p)
         # dilatancy on the new velocity (the cells of the batches: after their solve)
         dilatancy_relaxation(e, dt_f, gc, kappa, u_wall, p)
     return batch, coupled

@@ -59,10 +59,10 @@ def test_two_phase_column_converges_in_dt(col, report):
                + [f"order {order:.2f}", f"N vs 2N {grid[key]:.3g}"])
         # the floor for the order in Δt is 0.9 (the stiff sources are split at first
         # order; measured 1.0–1.8). Where every Δt error is below NEGLIGIBLE of the N vs 2N
-        # distance it is not asserted: the dense 0.1 and 0.5 mm columns (1e-4 to 1e-3, 20–400
-        # times below their grid distance) sit on a floor of about 1.5e-4 that does not fall
-        # with Δt (against a Courant 0.003 reference: 1.1–2.4e-4 over Courant 0.0125–0.4, not
-        # monotone; docs/two-phase.md, Section 6)
+        # distance it is not asserted: the dense 0.1 and 0.5 mm columns, 25–700 times below
+        # their grid distance (0.1 mm: about 1e-4 at every Courant number, order 0.68; 0.5 mm:
+        # 0.00097 … 0.00020, order 0.78, cause not measured; docs/two-phase.md,
+        # Section 6, "Adopted (eighth session)")
         if max(errors) > NEGLIGIBLE * grid[key]:
             assert order >= 0.9, (key, errors, order)
         # Courant 0.2 is closer to the converged answer than N is to 2N at Courant 0.4
