@@ -14,72 +14,29 @@ or phases, Section 3.2 of the paper) is reported.
 import numpy as np
 import pytest
 
-from graflow.numerics.boundary import NG, OUTFLOW
-from graflow.numerics.multilayer import AM, AP, N_FX, fluxes_stack
+from graflow.numerics.quasi_linear import edge_flux, flux_jacobian, interplay_matrix
 
 GC = 9.81 * np.cos(np.radians(20.0))
 GAMMA = 1000.0 / 2650.0
 PHI_G = 0.6
+H_MIN = 1e-4  # below every thickness of the random states: all terms on
 REGIMES = {  # pairs present: 0 grains, 1 fluid, 2+3 mixture
     "pure_grains": (0,), "pure_fluid": (1,), "saturated_mixture": (2, 3),
     "under_saturated": (0, 2, 3), "over_saturated": (1, 2, 3),
 }
-N_TOT = 1 + 2 * NG  # one interior cell; face NG - 1 lies between cells NG - 1 and NG
-FACE = NG - 1
 
 
-def _kernel_edge(U):
-    """The kernel's own flux and one-sided speeds (graflow.numerics.multilayer.fluxes_stack)
-    at a face with the edge state U on both sides: there the central-upwind flux is the
-    physical flux F(U), up to round-off."""
-    UL, UR = np.zeros((8, N_TOT)), np.zeros((8, N_TOT))
-    UR[:, FACE] = U
-    UL[:, FACE + 1] = U
-    H, fx = np.zeros((8, N_TOT)), np.zeros((N_FX, N_TOT))
-    present = sum(1 << p for p in range(4) if U[2 * p] > 0.0)
-    fluxes_stack(UL, UR, np.full(N_TOT + 1, GC), 1e-4, OUTFLOW, OUTFLOW, H, np.zeros(N_TOT),
-                 np.zeros(N_TOT), present, fx, 0, FACE, FACE + 1)
-    return H[:, FACE].copy(), fx[AP, FACE], fx[AM, FACE]
-
-
-def flux(U):
-    return _kernel_edge(U)[0]
+def jacobian(U):
+    return flux_jacobian(U, GC, H_MIN)
 
 
 def nc_matrix(U):
     """B(U) with N(U, U_x) = −B(U) U_x for the layered and phased interplay terms."""
-    hg, hf, hs, hw = U[0], U[2], U[4], U[6]
-    hm = hs + hw
-    B = np.zeros((8, 8))
-    if hm <= 0:
-        return B  # no mixture: the terms are off
-    dphis = np.array([hw / hm**2, -hs / hm**2])  # ∂φ^s/∂(hs, hw)
-    # phased interplay: +½ γ hm² gc ∂x φ^s (grains), −½ hm² gc ∂x φ^s (fluid)
-    B[5, [4, 6]] -= 0.5 * GAMMA * hm**2 * GC * dphis
-    B[7, [4, 6]] += 0.5 * hm**2 * GC * dphis
-    if hg > 0:
-        B[1, [4, 6]] += hg * GC  # −hg gc ∂x hm
-        B[5, 0] += hm * PHI_G * GC  # −hm g ∂x(hg φg cosζ)
-    if hf > 0:
-        B[3, [4, 6]] += hf * GC
-        B[7, 2] += hw * GC  # −hm φ^f g ∂x(hpf cosζ)
-        B[5, 2] += GAMMA * hs * GC
-    return B
-
-
-def jacobian(U, rel=1e-6):
-    J = np.zeros((8, 8))
-    for k in range(8):
-        step = rel * max(abs(U[k]), 1e-3)
-        up, dn = U.copy(), U.copy()
-        up[k] += step
-        dn[k] -= step
-        J[:, k] = (flux(up) - flux(dn)) / (2 * step)
-    return J
+    return interplay_matrix(U, GC, GAMMA, PHI_G, H_MIN)
 
 
 def bound(U):
-    _, hi, lo = _kernel_edge(U)
+    _, hi, lo = edge_flux(U, GC, H_MIN)
     return max(hi, 0.0), min(lo, 0.0)
 
 
