@@ -2,6 +2,7 @@
 
 import importlib.util
 import os
+import sys
 from pathlib import Path
 
 from hypothesis import settings
@@ -23,6 +24,14 @@ _GRAFLOW_ROOT = str(Path(importlib.util.find_spec("graflow").origin).resolve().p
 _path = os.environ.get("PYTHONPATH", "")
 if _GRAFLOW_ROOT not in _path.split(os.pathsep):
     os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (_GRAFLOW_ROOT, _path) if p)
+
+
+# The workflow scripts (workflows/*.py) that tests exercise are imported by name
+# (``import dt_convergence``), as the scripts import each other's helpers: one place instead of
+# a spec loader in every test file.
+_WORKFLOWS = str(Path(__file__).resolve().parents[1] / "workflows")
+if _WORKFLOWS not in sys.path:
+    sys.path.insert(0, _WORKFLOWS)
 
 
 def pytest_collection_modifyitems(session, config, items):

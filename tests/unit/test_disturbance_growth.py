@@ -2,16 +2,11 @@
 flat bed neither grows nor decays much once resolved, with a rate that converges with Δx; an
 under-resolved one is damped by the scheme (docs/two-phase.md, Section 6)."""
 
-import importlib.util
-from pathlib import Path
+import importlib
 
 import pytest
 
-_root = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("disturbance_growth",
-                                               _root / "workflows" / "disturbance_growth.py")
-_tool = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_tool)
+_tool = importlib.import_module("disturbance_growth")  # workflows/disturbance_growth.py (tests/conftest.py)
 
 
 def test_the_window_starts_beyond_the_reach_of_the_inflow_end():

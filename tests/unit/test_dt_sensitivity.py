@@ -3,14 +3,9 @@ its Δt errors against the finer reference fall from Courant 0.4 to 0.0125, and 
 number moved by 1e-12 moves its answer by no more than round-off (the Taylor-Noonan run with
 dilatancy moves by 7e-4: docs/two-phase.md, Section 6)."""
 
-import importlib.util
-from pathlib import Path
+import importlib
 
-_root = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("dt_sensitivity",
-                                               _root / "workflows" / "dt_sensitivity.py")
-_tool = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_tool)
+_tool = importlib.import_module("dt_sensitivity")  # workflows/dt_sensitivity.py (tests/conftest.py)
 
 
 def test_a_well_posed_column_converges_and_does_not_amplify_round_off():

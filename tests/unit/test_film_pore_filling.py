@@ -9,8 +9,7 @@ of he-2022-immersed-coarse at t = 1 s was 0.757 / 0.763 / 0.777 m at Courant 0.4
 end of this file)."""
 
 import copy
-import importlib.util
-from pathlib import Path
+import importlib
 
 import numpy as np
 import pytest
@@ -92,10 +91,7 @@ def test_other_states_are_left_as_they_are(case):
     np.testing.assert_array_equal(e, e0)
 
 
-_spec = importlib.util.spec_from_file_location(
-    "dt_convergence", Path(__file__).resolve().parents[2] / "workflows" / "dt_convergence.py")
-_study = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_study)
+_study = importlib.import_module("dt_convergence")  # workflows/dt_convergence.py (tests/conftest.py)
 
 
 def _grain_front(courant):

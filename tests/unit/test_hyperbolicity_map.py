@@ -2,19 +2,14 @@
 is consistent (counts, the grid-scale growth rate π max|Im λ|/Δx, the state and the terms
 its loss needs), hyperbolic at rest and not once the column collapses."""
 
-import importlib.util
+import importlib
 import math
-from pathlib import Path
 
 from graflow.grid import Grid1D
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
-_root = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("hyperbolicity_map",
-                                               _root / "workflows" / "hyperbolicity_map.py")
-_tool = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_tool)
+_tool = importlib.import_module("hyperbolicity_map")  # workflows/hyperbolicity_map.py (tests/conftest.py)
 
 
 def test_the_report_is_consistent():

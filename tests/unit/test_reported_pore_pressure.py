@@ -6,8 +6,7 @@ Eq. 80. Before, the diagnostics evaluated Eq. 80 in the films too: the fast drum
 suction 56 times the overburden in a 2 mm film under 6 mm grains that the step never applied."""
 
 import copy
-import importlib.util
-from pathlib import Path
+import importlib
 
 import numpy as np
 import pytest
@@ -15,10 +14,7 @@ import pytest
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
-_spec = importlib.util.spec_from_file_location(
-    "dt_convergence", Path(__file__).resolve().parents[2] / "workflows" / "dt_convergence.py")
-_study = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_study)
+_study = importlib.import_module("dt_convergence")  # workflows/dt_convergence.py (tests/conftest.py)
 
 
 def _column(thickness):

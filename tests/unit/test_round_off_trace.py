@@ -2,16 +2,11 @@
 dilatancy) a Courant number moved by 1e-12 moves the answer smoothly, at round-off, with no
 jump; the jump detection itself reports what it found where growth is counted as a jump."""
 
-import importlib.util
-from pathlib import Path
+import importlib
 
 import numpy as np
 
-_root = Path(__file__).resolve().parents[2]
-_spec = importlib.util.spec_from_file_location("round_off_trace",
-                                               _root / "workflows" / "round_off_trace.py")
-_tool = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_tool)
+_tool = importlib.import_module("round_off_trace")  # workflows/round_off_trace.py (tests/conftest.py)
 
 
 def _column():

@@ -9,8 +9,7 @@ columns of tests/verification/test_dt_convergence.py (0.0285 at Courant 0.4 agai
 with the rule)."""
 
 import copy
-import importlib.util
-from pathlib import Path
+import importlib
 
 import numpy as np
 import pytest
@@ -18,10 +17,7 @@ import pytest
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
-_spec = importlib.util.spec_from_file_location(
-    "dt_convergence", Path(__file__).resolve().parents[2] / "workflows" / "dt_convergence.py")
-_study = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_study)
+_study = importlib.import_module("dt_convergence")  # workflows/dt_convergence.py (tests/conftest.py)
 
 
 def _one_euler_stage(packing, diameter, courant):

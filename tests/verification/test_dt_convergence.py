@@ -10,8 +10,7 @@ their figures: ``python workflows/dt_convergence.py --columns-only`` (docs/two-p
 Section 6).
 """
 
-import importlib.util
-from pathlib import Path
+import importlib
 
 import numpy as np
 import pytest
@@ -20,10 +19,7 @@ from graflow.schemas import parse_scene
 from graflow.solver import run
 from graflow.tradeoff.convergence import distance
 
-_spec = importlib.util.spec_from_file_location(
-    "dt_convergence", Path(__file__).resolve().parents[2] / "workflows" / "dt_convergence.py")
-_study = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_study)
+_study = importlib.import_module("dt_convergence")  # workflows/dt_convergence.py (tests/conftest.py)
 COURANTS, REFERENCE_COURANT = _study.COURANTS, _study.REFERENCE_COURANT
 column, with_numerics = _study.column, _study.with_numerics
 
