@@ -12,8 +12,17 @@ with grain diameters 0.1, 0.5, 2.5 and 8 mm, and the two-phase runs of the cases
 (``--cases``: experiment names, default the Taylor-Noonan saturated, He et al. fine and
 coarse, Ceccato and the drum).
 
+With ``--floor`` each scene also gets the sensitivity floor of its reference
+(:func:`sensitivity_floor`): the distances of runs at Courant 0.0125 × (1 − r), r = 2, 4, 6,
+8 %, from the reference. Where the solution depends smoothly on Δt these are about r times
+the reference's own Δt error, far below every level's error; where it does not (a
+disturbance that grows from the grid scale, docs/two-phase.md Section 6, "Taylor-Noonan's
+error floor is a sensitivity floor") they are as large as the errors, and an order measured
+against that reference says nothing. ``dt_orders_above_floor`` keeps the orders between
+levels whose errors both exceed ``FLOOR_FACTOR`` times the median floor (None elsewhere).
+
     python workflows/dt_convergence.py [--columns-only] [--cases NAME ...] [--grid]
-                                       [--cells N] [--end-time T]
+                                       [--floor] [--cells N] [--end-time T]
 """
 
 from __future__ import annotations
@@ -22,6 +31,7 @@ import argparse
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from graflow.campaign.files import write_json
@@ -33,6 +43,12 @@ ROOT = Path(__file__).resolve().parents[1]
 COURANTS = (0.4, 0.2, 0.1, 0.05)
 REFERENCE_COURANT = 0.0125
 DIAMETERS = (1e-4, 5e-4, 2.5e-3, 8e-3)
+#: relative Courant changes of the sensitivity floor's runs (:func:`sensitivity_floor`)
+FLOOR_RATIOS = (0.02, 0.04, 0.06, 0.08)
+#: an error counts as above the floor at this multiple of the floor's median: the reference
+#: is then off the converged answer by at most a quarter of the error, so that an order from
+#: two such errors is uncertain by at most log2(5/3) = 0.74 and typically far less
+FLOOR_FACTOR = 4.0
 
 
 def column(packing: str, diameter: float, cells: int = 140, end_time: float = 0.5,
@@ -60,8 +76,37 @@ def with_numerics(data: dict, courant: float | None = None, cells: int | None = 
     return out
 
 
-def study(data: dict, grid: bool = False) -> dict:
-    """Δt (and grid) convergence of one scene (a scene mapping)."""
+def sensitivity_floor(data: dict, courant: float = REFERENCE_COURANT, reference=None,
+                      ratios: tuple[float, ...] = FLOOR_RATIOS) -> dict:
+    """How far runs of the scene mapping ``data`` at ``courant`` × (1 − r) lie from the run at
+    ``courant`` (``reference``, run here if not given), r in ``ratios``: ``{"ratios",
+    "grains_l1", "fluid_l1"}`` (lists, :func:`graflow.tradeoff.convergence.distance`) and
+    ``median`` of each. A smooth dependence on Δt makes them about r × the Δt error at
+    ``courant``; a sensitive one (disturbances that grow) makes them independent of r."""
+    if reference is None:
+        reference = run(parse_scene(with_numerics(data, courant)))
+    d = [distance(run(parse_scene(with_numerics(data, courant * (1.0 - r)))), reference)
+         for r in ratios]
+    out = {"courant": courant, "ratios": list(ratios)}
+    for key in ("grains_l1", "fluid_l1"):
+        out[key] = [x[key] for x in d]
+    out["median"] = {key: float(np.median(out[key])) for key in ("grains_l1", "fluid_l1")}
+    return out
+
+
+def orders_above_floor(errors: list[float], floor: float,
+                       factor: float = FLOOR_FACTOR) -> list[float | None]:
+    """The observed orders of successive ``errors`` (Δt halved) where both exceed ``factor`` ×
+    ``floor``; None where one does not (it is within reach of the reference's own
+    sensitivity)."""
+    orders = observed_orders(errors)
+    return [float(o) if min(errors[k], errors[k + 1]) > factor * floor else None
+            for k, o in enumerate(orders)]
+
+
+def study(data: dict, grid: bool = False, floor: bool = False) -> dict:
+    """Δt (and grid) convergence of one scene (a scene mapping); with ``floor`` the
+    reference's sensitivity floor (:func:`sensitivity_floor`) and the orders above it."""
     n = int(data["domain"]["cells"])
     t0 = time.perf_counter()
     ref = run(parse_scene(with_numerics(data, REFERENCE_COURANT)))
@@ -74,6 +119,12 @@ def study(data: dict, grid: bool = False) -> dict:
            "steps": {str(c): runs[c].steps for c in COURANTS} | {"reference": ref.steps}}
     out["dt_orders"] = {key: observed_orders([dt_dist[c][key] for c in COURANTS])
                         for key in ("grains_l1", "fluid_l1")}
+    if floor:
+        out["floor"] = sensitivity_floor(data, REFERENCE_COURANT, ref)
+        out["dt_orders_above_floor"] = {
+            key: orders_above_floor([dt_dist[c][key] for c in COURANTS],
+                                    out["floor"]["median"][key])
+            for key in ("grains_l1", "fluid_l1")}
     if grid:
         levels = [n, 2 * n, 4 * n, 8 * n]
         finest = run(parse_scene(with_numerics(data, 0.4, 16 * n)))
@@ -108,6 +159,8 @@ def main() -> None:
                                                    "he-2022-immersed-coarse", "ceccato-2020",
                                                    "leonardi-2015-drum"])
     ap.add_argument("--grid", action="store_true", help="also N … 8N against 16N")
+    ap.add_argument("--floor", action="store_true",
+                    help="also the reference's sensitivity floor (4 more reference runs)")
     ap.add_argument("--cells", type=int, default=140)
     ap.add_argument("--end-time", type=float, default=0.5)
     ap.add_argument("--integrator", default=None,
@@ -126,7 +179,7 @@ def main() -> None:
             data["numerics"]["time_integrator"] = args.integrator
     results = {}
     for name, data in scenes.items():
-        results[name] = study(data, grid=args.grid)
+        results[name] = study(data, grid=args.grid, floor=args.floor)
         r = results[name]
         print(f"{name}: Cr 0.4 vs {REFERENCE_COURANT}: grains L1 {r['dt']['0.4']['grains_l1']:.3g}"
               f" front {r['dt']['0.4']['grains_front']:.3g} m; N vs 2N grains L1 "
@@ -135,6 +188,12 @@ def main() -> None:
               f" {r['dt']['0.4']['regimes_flow']:.3g}, N vs 2N"
               f" {r['grid_n_vs_2n']['regimes']:.3g} / {r['grid_n_vs_2n']['regimes_flow']:.3g}"
               f" ({r['wall_s']:.0f} s)", flush=True)
+        if args.floor:
+            print(f"  floor (median, Cr {REFERENCE_COURANT} x (1 - r)): grains L1"
+                  f" {r['floor']['median']['grains_l1']:.3g}, fluid L1"
+                  f" {r['floor']['median']['fluid_l1']:.3g}; orders above"
+                  f" {FLOOR_FACTOR:g}x floor {r['dt_orders_above_floor']['grains_l1']}",
+                  flush=True)
         write_json(Path(args.out), results)
 
 
