@@ -27,6 +27,7 @@ import numpy as np
 from graflow.campaign.files import write_json
 from graflow.schemas import parse_scene
 from graflow.solver import run
+from graflow.sweep.spec import _set_path  # the sweeps' dotted-path setter, with its errors
 from graflow.tradeoff.convergence import phase_profiles
 
 from dt_convergence import case_scenes, with_numerics
@@ -63,13 +64,6 @@ def state_tables(result, k: int = -1) -> dict:
     }
 
 
-def _set(data: dict, key: str, value) -> None:
-    *path, last = key.split(".")
-    for k in path:
-        data = data.setdefault(k, {})
-    data[last] = value
-
-
 def growth(data: dict, time: float, span: float, courant: float, other: float,
            overrides: dict | None = None) -> dict:
     """Run the scene mapping ``data`` to ``time`` at ``courant`` and at ``other``, continue
@@ -88,7 +82,7 @@ def growth(data: dict, time: float, span: float, courant: float, other: float,
         cont.pop("gauges", None)
         cont["numerics"].update(end_time=span, output_interval=span / 6)
         for key, value in (overrides or {}).items():
-            _set(cont, key, value)
+            _set_path(cont, key, value)
         runs.append(run(parse_scene(with_numerics(cont, courant))))
     a, b = (phase_profiles(r)["grains"] for r in runs)
     dist = [float(np.abs(a[k] - b[k]).sum()) for k in range(len(runs[0].times))]
