@@ -604,6 +604,10 @@ def experiment(
     resolution_check: Annotated[bool, typer.Option(
         "--resolution-check/--no-resolution-check",
         help="Also run every case at twice its resolution and report the change.")] = True,
+    time_step_check: Annotated[bool, typer.Option(
+        "--time-step-check/--no-time-step-check",
+        help="Also run every case at half its Courant number (same grid) and report the "
+             "change beside that of twice the resolution.")] = True,
     runs: Annotated[Optional[list[str]], typer.Option(  # noqa: UP007
         "--runs", help="Runs of a case with a run selection (webb-2024: test codes of its "
                        "conditions table, or 'all'); repeat or separate by commas.",
@@ -659,7 +663,8 @@ def experiment(
             campaign.run_campaign(names, directory, cells=cells, data_dir=data_dir,
                                   progress=display.simulation,
                                   phase_progress=display.count,
-                                  resolution_check=resolution_check, options=options,
+                                  resolution_check=resolution_check,
+                                  time_step_check=time_step_check, options=options,
                                   workers=workers, scheduler=scheduler,
                                   retry_failed=retry_failed, note=display.note)
     except campaign.CampaignInputError as exc:

@@ -130,6 +130,7 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
                  data_dir: str | Path | None = None,
                  progress: CampaignProgress | None = None,
                  resolution_check: bool = True,
+                 time_step_check: bool = True,
                  phase_progress: PhaseProgress | None = None,
                  options: dict | None = None, workers: int | None = 0,
                  scheduler: str | None = None, retry_failed: bool = False,
@@ -141,12 +142,14 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
     ``$GRAFLOW_DATA_DIR``, else the installed measurements (:mod:`graflow.datadir`).
     With ``resolution_check`` every run is repeated at twice the resolution and the change
     of its results is reported beside its error against the measurements
-    (graflow.campaign.resolution). Raises :class:`CampaignInputError` (unknown name, case or scene that
+    (graflow.campaign.resolution); with ``time_step_check`` every run is repeated at half
+    its Courant number, on its grid, and the change is reported beside the one of twice the
+    resolution (:func:`graflow.campaign.resolution.time_step_rows`). Raises :class:`CampaignInputError` (unknown name, case or scene that
     does not build) before anything is written. A run that blows up is written up to its last
     good state and reported (status ``failed``); see :func:`failed_runs`. ``progress``
     follows each run, ``phase_progress`` the plots written after each case's runs.
 
-    Every run (runs, resolution checks, sensitivity variants) goes through
+    Every run (runs, resolution and time-step checks, sensitivity variants) goes through
     :class:`graflow.sweep.engine.Engine` and is kept in ``out_dir/store``: rerunning an
     interrupted campaign into the same directory runs only what is missing (``note`` says
     so; ``retry_failed`` reruns the runs recorded as failed). ``workers=0`` (default) runs
@@ -161,12 +164,13 @@ def run_campaign(names: Sequence[str], out_dir: str | Path, cells: int | None = 
     start = utc_now()
     env = environment()
     out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "config.json", _config(built, names, cells, data, options))
+    write_json(out / "config.json", _config(built, names, cells, data, options)
+               | {"checks": {"resolution": resolution_check, "time_step": time_step_check}})
     with datadir.using(data), _engine(out, workers, scheduler, retry_failed, progress,
                                       phase_progress, note) as engine:
-        _prefetch(engine, built, resolution_check)
+        _prefetch(engine, built, resolution_check, time_step_check)
         return _campaign(engine, built, names, out, cells, data, env, start,
-                         resolution_check, phase_progress)
+                         resolution_check, time_step_check, phase_progress)
 
 
 def _engine(out: Path, workers, scheduler, retry_failed, progress, phase_progress, note):
@@ -180,26 +184,32 @@ def _engine(out: Path, workers, scheduler, retry_failed, progress, phase_progres
     return engine
 
 
-def _prefetch(engine, built: list[BuiltCase], resolution_check: bool) -> None:
+def _prefetch(engine, built: list[BuiltCase], resolution_check: bool,
+              time_step_check: bool = False) -> None:
     """Hand the engine every run of the campaign in two batches (on dask, each batch runs
-    in parallel): the cases' runs, then the resolution checks and sensitivity variants of
-    the runs that gave a result."""
+    in parallel): the cases' runs, then the resolution and time-step checks and sensitivity
+    variants of the runs that gave a result."""
     engine.run({f"{b.name}/{run}": scene for b in built for run, scene in b.scenes.items()},
                phase="runs")
-    if not resolution_check:
+    if not (resolution_check or time_step_check):
         return
     checks = {}
     for b in built:
         done = {run for run, scene in b.scenes.items()
                 if _run_one(engine, scene, f"{b.name}/{run}")[0] is not None}
-        checks |= {f"{b.name}/{run}@2x": scene for run, scene in _fine_scenes(b, done)}
-        checks |= {f"{b.name}/{run}[{label}]": scene
-                   for label, run, scene in _variant_scenes(b, done)[0]}
+        if resolution_check:
+            checks |= {f"{b.name}/{run}@2x": scene for run, scene in _fine_scenes(b, done)}
+            checks |= {f"{b.name}/{run}[{label}]": scene
+                       for label, run, scene in _variant_scenes(b, done)[0]}
+        if time_step_check:
+            checks |= {f"{b.name}/{run}@dt/2": scene
+                       for run, scene in _halved_step_scenes(b, done)}
     engine.run(checks, phase="checks")
 
 
 def _campaign(engine, built, names, out, cells, data, env, start, resolution_check,
-              phase_progress) -> Path:
+              time_step_check, phase_progress) -> Path:
+    from graflow.campaign.resolution import resolution_rows
     from graflow.io import gauge_dataset, to_dataset, write_netcdf
 
 
@@ -239,9 +249,12 @@ def _campaign(engine, built, names, out, cells, data, env, start, resolution_che
             info["file"] = nc.relative_to(out).as_posix()
         case_rows = signature_rows(b.name, b.case, results)
         case_rows += _case_rows(b, results, None)
+        fine = _fine_results(engine, b, results) if resolution_check else {}
         if resolution_check:
-            case_rows += _resolution(engine, b, results)
+            case_rows += resolution_rows(b.name, b.case, results, fine)
             case_rows += _sensitivity(engine, b, results)
+        if time_step_check:
+            case_rows += _time_step(engine, b, results, fine)
         comp, data_info = comparison_rows(b.name, b.case, results, gauges, data)
         case_rows += comp
         if phase_progress is not None and results:
@@ -314,17 +327,42 @@ def _variant_scenes(b, runs) -> tuple[list[tuple[str, str, object]], dict[str, l
     return variants, unchanged
 
 
-def _resolution(engine, b, results: dict) -> list[dict]:
-    """Rerun the case at twice its cells (runs that completed only)."""
-    from graflow.campaign.resolution import resolution_rows
+def _halved_step_scenes(b, runs) -> list[tuple[str, object]]:
+    """``(run, scene)`` of the runs in ``runs`` at half the Courant number they run with
+    ('auto' resolved by path, graflow.binding.courant), on the same grid."""
+    from graflow.binding import courant
+
+    out = []
+    for run, scene in b.scenes.items():
+        if run in runs:
+            numerics = scene.numerics.model_copy(update={"courant": 0.5 * courant(scene)})
+            out.append((run, scene.model_copy(update={"numerics": numerics})))
+    return out
+
+
+def _completed(engine, b, scenes, suffix: str) -> dict:
+    """The datasets of the check runs ``scenes`` ((run, scene) pairs) that completed."""
     from graflow.io import to_dataset
 
-    fine = {}
-    for run, scene in _fine_scenes(b, results):
-        result, _error = _run_one(engine, scene, f"{b.name}/{run}@2x")
+    out = {}
+    for run, scene in scenes:
+        result, _error = _run_one(engine, scene, f"{b.name}/{run}{suffix}")
         if result is not None and result.status == "completed":
-            fine[run] = to_dataset(result)
-    return resolution_rows(b.name, b.case, results, fine)
+            out[run] = to_dataset(result)
+    return out
+
+
+def _fine_results(engine, b, results: dict) -> dict:
+    """The case at twice its cells (runs that completed only)."""
+    return _completed(engine, b, _fine_scenes(b, results), "@2x")
+
+
+def _time_step(engine, b, results: dict, fine: dict) -> list[dict]:
+    """Rerun the case at half its Courant number (runs that completed only)."""
+    from graflow.campaign.resolution import time_step_rows
+
+    halved = _completed(engine, b, _halved_step_scenes(b, results), "@dt/2")
+    return time_step_rows(b.name, b.case, results, halved, fine)
 
 
 def _sensitivity(engine, b, results: dict) -> list[dict]:

@@ -50,6 +50,18 @@ TOLERANCE_RULE = (
     "never less than one cell; ✔ within it, ✘ beyond, ? no front.")
 
 
+def _check_table(rows: list[dict], title: str, intro: str) -> list[str]:
+    """The lines of a convergence check's section (nothing without rows): each run's front
+    change against its tolerance."""
+    if not rows:
+        return []
+    return ["", f"### {title}", "", intro, "",
+            "| run | front change | tolerance [m] | within | detail |",
+            "|---|---:|---:|:---:|---|"] + [
+        f"| {r['run']} | {_front(r)} | {_tolerance(r)} | {MARKS[r.get('passed')]} | "
+        f"{_cell(r['detail'])} |" for r in rows]
+
+
 def _front(r: dict) -> str:
     """The front change of a row as computed ("—" where not run)."""
     if r.get("status") == "not applicable":
@@ -122,16 +134,17 @@ def case_section(entry: dict, rows: list[dict], out_dir: Path, data_dir: Path) -
             lines.append(f"| {r['run'] or '—'} | {_cell(r['metric'])} | {r['status']} | "
                          f"{_value(r)} | {_cell(r.get('detail', ''))} |")
 
-    res = [r for r in mine if r["kind"] == "resolution"]
-    if res:
-        lines += ["", "### Resolution check", "",
-                  "Every run again at twice the resolution. " + TOLERANCE_RULE
-                  + " Between N and 2N cells a front (a cell centre) moves by an odd number "
-                  "of quarter cells of the N-cell run: the change is given to that.", "",
-                  "| run | front change | tolerance [m] | within | detail |",
-                  "|---|---:|---:|:---:|---|"]
-        lines += [f"| {r['run']} | {_front(r)} | {_tolerance(r)} | "
-                  f"{MARKS[r.get('passed')]} | {_cell(r['detail'])} |" for r in res]
+    lines += _check_table(
+        [r for r in mine if r["kind"] == "resolution"], "Resolution check",
+        "Every run again at twice the resolution. " + TOLERANCE_RULE + " Between N and 2N "
+        "cells a front (a cell centre) moves by an odd number of quarter cells of the N-cell "
+        "run: the change is given to that.")
+    lines += _check_table(
+        [r for r in mine if r["kind"] == "time_step"], "Time-step check",
+        "Every run again at half its Courant number, on the same grid (fronts move by whole "
+        "cells). " + TOLERANCE_RULE + " The change of the profile is set beside the one "
+        "between N and 2N cells (resolution check): where it is far below it, the time step "
+        "is not what limits the run's accuracy.")
     sens = [r for r in mine if r["kind"] == "sensitivity"]
     if sens:
         lines += ["", "### Sensitivity to the values the paper leaves open", "",

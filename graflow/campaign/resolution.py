@@ -1,7 +1,7 @@
-"""Resolution check and sensitivity reruns of a campaign: how far a run's results move
-(final front position, final thickness profile) at twice the case's resolution, or with
-another choice of a value the paper leaves open, each set against a stated tolerance and
-marked passed (✔) or failed (✘).
+"""Resolution check, time-step check and sensitivity reruns of a campaign: how far a run's
+results move (final front position, final thickness profile) at twice the case's
+resolution, at half its Courant number (same grid), or with another choice of a value the
+paper leaves open, each set against a stated tolerance and marked passed (✔) or failed (✘).
 
 The tolerance of a run's front is, in this order:
 
@@ -45,6 +45,9 @@ ROUND_OFF_CELLS = 1e-9
 #: run-out
 RUNOUT_FRACTION = 0.05
 MISSING = "missing"
+#: the row kinds that judge a run's convergence: beyond the tolerance they fail (a
+#: sensitivity row beyond it only says the choice matters)
+CHECKS = ("resolution", "time_step")
 
 
 def _total(ds, k: int = -1):
@@ -191,7 +194,7 @@ def _judged_row(case_name: str, run: str, kind: str, metric: str, change: dict, 
     return {col: "" for col in COLUMNS} | {
         "case": case_name, "run": run, "kind": kind, "metric": metric,
         "status": MISSING if passed is None else (
-            "failed" if kind == "resolution" and not passed else "ok"),
+            "failed" if kind in CHECKS and not passed else "ok"),
         "passed": passed, "value": value, "units": "m", "detail": detail,
         "description": description, "front_change": text, "tolerance_m": tol,
         "tolerance_source": source, "dx_m": dx}
@@ -223,6 +226,38 @@ def resolution_rows(case_name: str, case, results: dict, fine_results: dict) -> 
                           "change of the final front at twice the resolution")
         row["detail"] += ("; no measurement error to compare with" if err is None else
                           f"; error against the measurements {err:.3g} m")
+        rows.append(row)
+    return rows
+
+
+def time_step_rows(case_name: str, case, results: dict, halved: dict,
+                   fine: dict | None = None) -> list[dict]:
+    """One row per run that has its rerun at half its Courant number (same grid): the change
+    of its final front against the tolerance (:func:`tolerance`; fronts on one grid move by
+    whole cells) and of its profile, set beside the profile change between N and 2N cells
+    where ``fine`` holds that rerun: a Δt change far below the grid change says the run's
+    time step is not what limits its accuracy."""
+    uncertainties = _uncertainties(case, results)
+    rows = []
+    for run, ds in results.items():
+        if run not in halved:
+            continue
+        c = compare_resolutions(ds, halved[run])
+        courant = float(ds.attrs.get("graflow_courant", math.nan))
+        steps = (ds.attrs.get("graflow_steps"), halved[run].attrs.get("graflow_steps"))
+        detail = (f"from Courant {courant:g} to {0.5 * courant:g}"
+                  + (f" ({steps[0]} to {steps[1]} steps)" if None not in steps else "")
+                  + f" on {len(ds['x'])} cells (max h {c['max_thickness_m']:.3g} m): ")
+        row = _judged_row(case_name, run, "time_step", "front_change", c, ds, 1.0,
+                          uncertainties.get(run), detail,
+                          "change of the final front at half the Courant number")
+        if fine is not None and run in fine:
+            grid = compare_resolutions(ds, fine[run])["profile_l1_change_m"]
+            ratio = (f"{c['profile_l1_change_m'] / grid:.2g} times it" if grid > 0
+                     else "that change is 0")
+            row["detail"] += (f"; the mean |Δh| between N and 2N cells is {grid:.3g} m "
+                              f"(the time-step change is {ratio})")
+            row["grid_profile_change_m"] = grid
         rows.append(row)
     return rows
 

@@ -13,7 +13,7 @@ import xarray as xr
 
 from graflow.campaign.report import case_section
 from graflow.campaign.resolution import (RUNOUT_FRACTION, front_text, resolution_rows,
-                                         sensitivity_rows, tolerance)
+                                         sensitivity_rows, time_step_rows, tolerance)
 
 
 def _run(cells: int, fronts: tuple[float, float], length: float = 4.0) -> xr.Dataset:
@@ -183,3 +183,25 @@ def test_a_residue_that_moves_does_not_fail_the_resolution_check():
     assert row["value"] == pytest.approx(0.025) and row["passed"] is True
     # the residue's own move is reported beside it
     assert "the farthest cell above 1 mm, body or not, moves 0.725 m (7.25 cells)" in row["detail"]
+
+
+def test_time_step_rows_judge_whole_cells_and_set_the_change_beside_the_grid_change():
+    base = _run(40, (1.0, 3.0))  # dx 0.1 m, run-out 2.0 m: tolerance 0.1 m (one cell)
+    base.attrs |= {"graflow_courant": 0.4, "graflow_steps": 100}
+    halved = _run(40, (1.0, 3.1))  # one cell further: within
+    halved.attrs |= {"graflow_courant": 0.2, "graflow_steps": 200}
+    fine = _run(80, (1.0, 3.3))
+    row, = time_step_rows("c", SimpleNamespace(), {"r": base}, {"r": halved}, {"r": fine})
+    assert row["kind"] == "time_step" and row["front_change"] == "0.1 m (1 cell)"
+    assert row["passed"] is True and row["status"] == "ok"
+    assert row["detail"].startswith("from Courant 0.4 to 0.2 (100 to 200 steps) on 40 cells")
+    # mean |Δh| over 40 cells: one cell of 0.1 m (Cr/2) against three (2N, averaged onto N)
+    assert "mean |Δh| 0.0025 m" in row["detail"]
+    assert "between N and 2N cells is 0.0075 m (the time-step change is 0.33 times it)" in (
+        row["detail"])
+    far = _run(40, (1.0, 3.3))  # three cells: beyond, and a convergence check fails
+    row, = time_step_rows("c", SimpleNamespace(), {"r": base}, {"r": far})
+    assert row["front_change"] == "0.3 m (3 cells)"
+    assert row["passed"] is False and row["status"] == "failed"
+    assert "between N and 2N" not in row["detail"]  # no resolution check to compare with
+    assert time_step_rows("c", SimpleNamespace(), {"r": base}, {}) == []

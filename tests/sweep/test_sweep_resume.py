@@ -148,6 +148,10 @@ with registered():
 """
 
 
+# the dummy campaign's runs: 2 runs, their 2 resolution checks and 2 time-step checks
+RUNS = 6
+
+
 def test_experiment_resumes_after_the_driver_is_killed(tmp_path):
     data = tmp_path / "data"
     data.mkdir()
@@ -165,7 +169,7 @@ def test_experiment_resumes_after_the_driver_is_killed(tmp_path):
     _kill_when(proc, lambda: len(store.keys()) >= 1)
     done = len(store.keys())
     started = len(counter.read_text().splitlines())
-    assert 1 <= done < 4 and not (out / "report.md").exists()
+    assert 1 <= done < RUNS and not (out / "report.md").exists()
 
     # the interrupted campaign again, then an uninterrupted one, in one process
     reference = tmp_path / "uninterrupted"
@@ -173,12 +177,12 @@ def test_experiment_resumes_after_the_driver_is_killed(tmp_path):
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     ran = len(counter.read_text().splitlines()) - started
-    assert ran == 4 - done  # 2 runs + 2 resolution checks in all, the finished not redone
-    assert len(reference.with_suffix(".runs.txt").read_text().splitlines()) == 4
+    assert ran == RUNS - done  # the finished are not redone
+    assert len(reference.with_suffix(".runs.txt").read_text().splitlines()) == RUNS
     import json
 
     prov = json.loads((out / "provenance.json").read_text())
-    assert prov["store"]["reused"] == done and prov["store"]["ran"] == 4 - done
+    assert prov["store"]["reused"] == done and prov["store"]["ran"] == RUNS - done
     for run in ("deep", "shallow"):
         a, b = (xr.open_dataset(d / "runs" / "dummy-dam-break" / f"{run}.nc",
                                 decode_times=False).load() for d in (out, reference))
