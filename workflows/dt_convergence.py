@@ -76,6 +76,16 @@ def with_numerics(data: dict, courant: float | None = None, cells: int | None = 
     return out
 
 
+def completed_run(data: dict):
+    """The run of the scene mapping ``data``; a run that did not complete raises (its
+    figures would be those of a truncated or blown-up state)."""
+    result = run(parse_scene(data))
+    if result.status != "completed":
+        message = result.failure.message if result.failure is not None else "no diagnostic"
+        raise RuntimeError(f"{data.get('title', 'a run')} did not complete: {message}")
+    return result
+
+
 def sensitivity_floor(data: dict, courant: float = REFERENCE_COURANT, reference=None,
                       ratios: tuple[float, ...] = FLOOR_RATIOS) -> dict:
     """How far runs of the scene mapping ``data`` at ``courant`` × (1 − r) lie from the run at
@@ -84,8 +94,8 @@ def sensitivity_floor(data: dict, courant: float = REFERENCE_COURANT, reference=
     ``median`` of each. A smooth dependence on Δt makes them about r × the Δt error at
     ``courant``; a sensitive one (disturbances that grow) makes them independent of r."""
     if reference is None:
-        reference = run(parse_scene(with_numerics(data, courant)))
-    d = [distance(run(parse_scene(with_numerics(data, courant * (1.0 - r)))), reference)
+        reference = completed_run(with_numerics(data, courant))
+    d = [distance(completed_run(with_numerics(data, courant * (1.0 - r))), reference)
          for r in ratios]
     out = {"courant": courant, "ratios": list(ratios)}
     for key in ("grains_l1", "fluid_l1"):
@@ -109,9 +119,9 @@ def study(data: dict, grid: bool = False, floor: bool = False) -> dict:
     reference's sensitivity floor (:func:`sensitivity_floor`) and the orders above it."""
     n = int(data["domain"]["cells"])
     t0 = time.perf_counter()
-    ref = run(parse_scene(with_numerics(data, REFERENCE_COURANT)))
-    runs = {c: run(parse_scene(with_numerics(data, c))) for c in COURANTS}
-    fine = run(parse_scene(with_numerics(data, 0.4, 2 * n)))
+    ref = completed_run(with_numerics(data, REFERENCE_COURANT))
+    runs = {c: completed_run(with_numerics(data, c)) for c in COURANTS}
+    fine = completed_run(with_numerics(data, 0.4, 2 * n))
     dt_dist = {c: distance(runs[c], ref) for c in COURANTS}
     out = {"cells": n, "dx": float(ref.x[1] - ref.x[0]),
            "dt": {str(c): dt_dist[c] for c in COURANTS},
@@ -127,9 +137,9 @@ def study(data: dict, grid: bool = False, floor: bool = False) -> dict:
             for key in ("grains_l1", "fluid_l1")}
     if grid:
         levels = [n, 2 * n, 4 * n, 8 * n]
-        finest = run(parse_scene(with_numerics(data, 0.4, 16 * n)))
+        finest = completed_run(with_numerics(data, 0.4, 16 * n))
         g_runs = {m: (runs[0.4] if m == n else fine if m == 2 * n
-                      else run(parse_scene(with_numerics(data, 0.4, m)))) for m in levels}
+                      else completed_run(with_numerics(data, 0.4, m))) for m in levels}
         g_dist = {m: distance(g_runs[m], finest) for m in levels}
         out["grid"] = {str(m): g_dist[m] for m in levels}
         out["grid_orders"] = {key: observed_orders([g_dist[m][key] for m in levels])

@@ -10,6 +10,8 @@ floor"). An order is only read from errors above the floor.
 import importlib
 import math
 
+import pytest
+
 from graflow.schemas import parse_scene
 from graflow.solver import run
 from graflow.tradeoff.convergence import distance
@@ -49,3 +51,20 @@ def test_the_floor_of_a_smooth_run_scales_with_the_courant_change():
     coarse = distance(run(parse_scene(_study.with_numerics(data, 0.4))), ref)["grains_l1"]
     assert d8 < 0.25 * coarse
     assert floor["median"]["grains_l1"] == (d2 + d8) / 2
+
+
+def test_a_run_that_does_not_complete_stops_the_study(monkeypatch):
+    # a blown-up run keeps its last good state: its distances would be figures of that
+    # state, so the study refuses it (a first build of a viscosity term failed at t = 0.015 s
+    # in every run of a scratch study and gave numbers that looked like errors)
+    from types import SimpleNamespace
+
+    failed = SimpleNamespace(status="failed", failure=SimpleNamespace(
+        message="non-finite grain momentum at t = 0.015 s, cell 3"))
+    monkeypatch.setattr(_study, "run", lambda scene: failed)
+    data = _study.column("dense", 2.5e-3, cells=40, end_time=0.1)
+    with pytest.raises(RuntimeError, match="did not complete: non-finite grain momentum at "
+                       "t = 0.015 s"):
+        _study.completed_run(data)
+    monkeypatch.setattr(_study, "run", run)
+    assert _study.completed_run(data).status == "completed"
