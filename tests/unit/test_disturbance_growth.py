@@ -1,9 +1,12 @@
 """workflows/disturbance_growth.py: a small disturbance of the Taylor-Noonan run-out state on a
 flat bed neither grows nor decays much once resolved, with a rate that converges with Δx; an
-under-resolved one is damped by the scheme (docs/two-phase.md, Section 6)."""
+under-resolved one is damped by the scheme; a long wave on the chute grows only as the
+accelerating base state parts two thicknesses (docs/two-phase.md, Section 6)."""
 
 import importlib
+import math
 
+import numpy as np
 import pytest
 
 _tool = importlib.import_module("disturbance_growth")  # workflows/disturbance_growth.py (tests/conftest.py)
@@ -26,3 +29,20 @@ def test_a_resolved_disturbance_has_a_rate_that_converges_and_an_unresolved_one_
     # −3.2 s-1 at 40 cells per wavelength)
     sigma_10, _ = _tool.growth_rate(800, 0.025, 0.0, 0.2, 10)
     assert sigma_10 < -20.0, sigma_10
+
+
+def test_long_waves_on_the_chute_grow_only_as_the_base_state_parts_two_thicknesses():
+    # the Taylor-Noonan body on the chute (t = 2 s) accelerates, so two uniform flows of
+    # slightly different thickness part by themselves; a 1.6 m wave (32 cells) grows at the
+    # same rate as a uniform disturbance: no roll-wave instability at that wavelength
+    # (workflows/results/disturbance_growth_chute.json: 3.96 / 3.96 s-1 at 64 and 128 cells
+    # per wavelength and uniform, dx = 2.5 and 1.25 cm)
+    state = _tool.STATES["chute"]
+    wave, _ = _tool.growth_rate(160, 1.6, 30.0, 0.3, 10, state, 8.0)
+    uniform, E = _tool.growth_rate(160, math.inf, 30.0, 0.3, 10, state, 8.0)
+    assert uniform > 1.0, uniform
+    assert abs(wave - uniform) < 0.1 * uniform, (wave, uniform)
+    # the uniform disturbance's norm grows, but slower than an exponential: ½ ln E gains
+    # less in each later interval (the states part algebraically)
+    steps = np.diff(0.5 * np.log(E))
+    assert steps[0] > 0.0 and steps[-1] < 0.8 * steps[1], steps
