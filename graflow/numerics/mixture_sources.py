@@ -198,30 +198,48 @@ def move_to_fraction(e, phi1, phi_g):
 @borrowing_kernel
 def fill_film_pores(e, p):
     """A mixture film looser than the grains above it fills with them (graflow's closure,
-    docs/two-phase.md Section 5e): where pure grains lie on a mixture whose pore fluid, at
-    their packing φ^g, would make a layer no thicker than one grain diameter d (and h_min),
-    and whose φ^s is below φ^g, grains of the layer come down into it, at the layer's
-    velocity, until φ^s = φ^g or the layer is used up (a vanishing grain layer changes the
-    film by a vanishing amount; no fluid is expelled).
+    docs/two-phase.md Section 5e): where pure grains lie on a mixture whose pore fluid h^m φ^f,
+    at their packing φ^g, would make a layer no thicker than half a grain diameter d (and
+    h_min), grains of the layer come down into it, at the layer's velocity, until φ^s = φ^g
+    or the layer is used up (a vanishing grain layer changes the film by a vanishing amount;
+    no fluid is expelled). Between half a grain and a grain the packing it fills to falls
+    linearly from φ^g to 0 (:func:`film_fill_fraction`), so the rule is continuous in the
+    film's fluid: with an all-or-nothing bound at one grain the late Taylor-Noonan chute
+    flow, whose films sit near it, switched the rule on and off by Δt, and its Δt errors
+    stopped falling below Courant 0.1.
 
     Such a film has no skeleton of its own (it does not dilate, :func:`dilatancy_active`):
     it is the wetted base of the grain layer, and nothing else would bring its φ^s back once
     the divergence part of the transfer (:func:`mass_transfer`) has diluted it; that drift
-    made the run-out of a coarse immersed collapse depend on Δt. The bound is on the filled
-    film, so a film this rule fills stays thinner than a grain (no switching between this
-    rule and the dilatancy relaxation from one stage to the next). Both phases and the
-    momentum are conserved."""
+    made the run-out of a coarse immersed collapse depend on Δt. The rule moves no fluid, so
+    the fraction it fills to does not change as it acts: applied twice it gives what it gave
+    once. A film this rule fills stays thinner than a grain (no switching between this rule
+    and the dilatancy relaxation from one stage to the next). Both phases and the momentum
+    are conserved."""
     hg, hs, hw = e[HG], e[HS], e[HW]
     phi_g = p.phi_g
-    if (hg > 0.0 and hs > 0.0 and hw > 0.0 and hs < phi_g * (hs + hw)
-            and hw <= (1.0 - phi_g) * max(p.h_min, p.diameter)):
+    if hg <= 0.0 or hs <= 0.0 or hw <= 0.0:
+        return
+    target = film_fill_fraction(hw, phi_g, max(p.h_min, p.diameter))
+    if hs < target * (hs + hw):
         held = phi_g * hg
-        ds = min(phi_g * hw / (1.0 - phi_g) - hs, held)
+        ds = min(target * hw / (1.0 - target) - hs, held)
         ug = _vel(hg, e[QG])
         e[HG] = hg - ds / phi_g if ds < held else 0.0
         e[QG] = e[HG] * ug
         e[HS] = hs + ds
         e[QS] += ds * ug
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def film_fill_fraction(hw, phi_g, grain):
+    """The solid fraction :func:`fill_film_pores` fills a film of pore fluid ``hw`` [m] to:
+    φ^g while the filled film (hw/(1 − φ^g)) is at most half of ``grain`` (the grain diameter,
+    at least h_min), 0 from one ``grain`` on, linear between."""
+    bound = (1.0 - phi_g) * grain
+    if hw <= 0.5 * bound:
+        return phi_g
+    return phi_g * max(0.0, 2.0 * (bound - hw) / bound)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -14,7 +14,8 @@ import importlib
 import numpy as np
 import pytest
 
-from graflow.numerics.mixture_sources import dilatancy_active, fill_film_pores
+from graflow.numerics.mixture_sources import (dilatancy_active, fill_film_pores,
+                                              film_fill_fraction)
 from graflow.schemas import parse_scene
 from graflow.solver import run
 from graflow.tradeoff.convergence import fronts
@@ -22,6 +23,7 @@ from graflow.two_phase import parameters
 
 D = 6e-3  # grain diameter [m]
 PHI_G = 0.6
+BOUND = (1.0 - PHI_G) * D  # the pore fluid of a filled film one grain thick [m]
 
 
 def _params():
@@ -47,14 +49,14 @@ def _grains_fluid_momentum(e):
 
 def test_a_loose_film_under_grains_fills_to_their_packing():
     p = _params()
-    e = _state(hg=5e-3, hm=2e-3, phi=0.2)
+    e = _state(hg=5e-3, hm=1.2e-3, phi=0.2)  # pore fluid 0.96 mm: at most half a grain
     before = _grains_fluid_momentum(e)
     fill_film_pores(e, p)
     assert e[4] / (e[4] + e[6]) == pytest.approx(PHI_G, rel=1e-14)
     # the film's fluid stays; grains came down from the layer at its speed, 0.8 m/s
-    assert e[6] == pytest.approx(2e-3 * 0.8, rel=1e-14)
-    added = e[4] - 2e-3 * 0.2
-    assert e[5] == pytest.approx(2e-3 * 0.2 * 0.1 + added * 0.8, rel=1e-13)
+    assert e[6] == pytest.approx(1.2e-3 * 0.8, rel=1e-14)
+    added = e[4] - 1.2e-3 * 0.2
+    assert e[5] == pytest.approx(1.2e-3 * 0.2 * 0.1 + added * 0.8, rel=1e-13)
     # both phases and the momentum of each (grains, fluid) to round-off
     for a, b in zip(before, _grains_fluid_momentum(e)):
         assert abs(a - b) <= 1e-15 * max(abs(a), 1e-3)
@@ -67,7 +69,7 @@ def test_too_few_grains_above_all_come_down_and_the_film_keeps_its_fluid(hg):
     # a vanishing grain layer changes the film by a vanishing amount (issue 11, continuity):
     # no fluid is expelled to make up for the grains that are not there
     p = _params()
-    e = _state(hg=hg, hm=2.5e-3, phi=0.1)
+    e = _state(hg=hg, hm=1.2e-3, phi=0.1)
     e0 = e.copy()
     before = _grains_fluid_momentum(e)
     fill_film_pores(e, p)
@@ -89,6 +91,27 @@ def test_other_states_are_left_as_they_are(case):
     e0 = e.copy()
     fill_film_pores(e, _params())
     np.testing.assert_array_equal(e, e0)
+
+
+def test_the_fraction_filled_to_falls_continuously_to_zero_at_one_grain():
+    # all-or-nothing at one grain, the late Taylor-Noonan chute flow (films of 1.4-1.6 mm of
+    # pore fluid against a bound of 1.42 mm) switched the rule by Δt (docs/two-phase.md,
+    # Sections 5e and 6): the fraction is continuous in the film's fluid
+    hw = np.linspace(0.0, 1.5 * BOUND, 3001)[1:]
+    f = np.array([film_fill_fraction(v, PHI_G, D) for v in hw])
+    assert np.all(f[hw <= 0.5 * BOUND] == PHI_G) and np.all(f[hw >= BOUND] == 0.0)
+    assert film_fill_fraction(0.75 * BOUND, PHI_G, D) == pytest.approx(0.5 * PHI_G, rel=1e-12)
+    assert np.all(np.diff(f) <= 0.0)
+    # no step larger than the slope's (2 φ^g / BOUND) × the sample spacing
+    assert np.abs(np.diff(f)).max() <= 2 * PHI_G / BOUND * (hw[1] - hw[0]) * (1 + 1e-9)
+    # a film in the ramp fills to that fraction, and a second application changes nothing
+    p = _params()
+    e = _state(hg=5e-3, hm=0.75 * BOUND / 0.8, phi=0.2)  # pore fluid 0.75 BOUND
+    fill_film_pores(e, p)
+    assert e[4] / (e[4] + e[6]) == pytest.approx(0.5 * PHI_G, rel=1e-12)
+    once = e.copy()
+    fill_film_pores(e, p)
+    np.testing.assert_array_equal(e, once)
 
 
 _study = importlib.import_module("dt_convergence")  # workflows/dt_convergence.py (tests/conftest.py)
