@@ -185,7 +185,7 @@ def _engine(out: Path, workers, scheduler, retry_failed, progress, phase_progres
 
 
 def _prefetch(engine, built: list[BuiltCase], resolution_check: bool,
-              time_step_check: bool = False) -> None:
+              time_step_check: bool) -> None:
     """Hand the engine every run of the campaign in two batches (on dask, each batch runs
     in parallel): the cases' runs, then the resolution and time-step checks and sensitivity
     variants of the runs that gave a result."""
