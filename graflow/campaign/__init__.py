@@ -368,14 +368,11 @@ def _time_step(engine, b, results: dict, fine: dict) -> list[dict]:
 def _sensitivity(engine, b, results: dict) -> list[dict]:
     """Rerun the case with each of its sensitivities() overrides."""
     from graflow.campaign.resolution import sensitivity_rows
-    from graflow.io import to_dataset
 
     scenes, unchanged = _variant_scenes(b, results)
-    variants = {label: {} for label in unchanged}
-    for label, run, scene in scenes:
-        result, _error = _run_one(engine, scene, f"{b.name}/{run}[{label}]")
-        if result is not None and result.status == "completed":
-            variants[label][run] = to_dataset(result)
+    variants = {label: _completed(engine, b, [(run, scene) for other, run, scene in scenes
+                                              if other == label], f"[{label}]")
+                for label in unchanged}
     return sensitivity_rows(b.name, results, variants, unchanged) + _case_rows(
         b, results, variants)
 
