@@ -21,6 +21,13 @@ error floor is a sensitivity floor") they are as large as the errors, and an ord
 against that reference says nothing. ``dt_orders_above_floor`` keeps the orders between
 levels whose errors both exceed ``FLOOR_FACTOR`` times the median floor (None elsewhere).
 
+Every scene also gets ``richardson`` (:func:`graflow.tradeoff.convergence.richardson_errors`):
+the first-order Richardson extrapolations of successive Courant pairs and how much they
+change from one pair to the next, beside the runs' own successive changes. Neither needs
+the reference: where the Δt error is a smooth A·Δt + B·Δt² the extrapolations change at
+order 2, well below the runs' changes; where they change as much as the runs do, the answer
+is not a smooth function of Δt at those steps, whatever the orders against the reference say.
+
     python workflows/dt_convergence.py [--columns-only] [--cases NAME ...] [--grid]
                                        [--floor] [--cells N] [--end-time T]
 """
@@ -37,7 +44,7 @@ import yaml
 from graflow.campaign.files import write_json
 from graflow.schemas import parse_scene
 from graflow.solver import run
-from graflow.tradeoff.convergence import distance, observed_orders
+from graflow.tradeoff.convergence import distance, observed_orders, richardson_errors
 
 ROOT = Path(__file__).resolve().parents[1]
 COURANTS = (0.4, 0.2, 0.1, 0.05)
@@ -129,6 +136,7 @@ def study(data: dict, grid: bool = False, floor: bool = False) -> dict:
            "steps": {str(c): runs[c].steps for c in COURANTS} | {"reference": ref.steps}}
     out["dt_orders"] = {key: observed_orders([dt_dist[c][key] for c in COURANTS])
                         for key in ("grains_l1", "fluid_l1")}
+    out["richardson"] = richardson_errors([runs[c] for c in COURANTS], ref)
     if floor:
         out["floor"] = sensitivity_floor(data, REFERENCE_COURANT, ref)
         out["dt_orders_above_floor"] = {
@@ -159,6 +167,10 @@ def case_scenes(names: list[str]) -> dict[str, dict]:
             if needs_two_phase(scene):
                 out[f"{name}/{run_name}"] = scene.model_dump(mode="json")
     return out
+
+
+def _fmt(values) -> str:
+    return " / ".join(f"{v:.2g}" for v in values)
 
 
 def main() -> None:
@@ -198,6 +210,9 @@ def main() -> None:
               f" {r['dt']['0.4']['regimes_flow']:.3g}, N vs 2N"
               f" {r['grid_n_vs_2n']['regimes']:.3g} / {r['grid_n_vs_2n']['regimes_flow']:.3g}"
               f" ({r['wall_s']:.0f} s)", flush=True)
+        rich = r["richardson"]["grains"]
+        print(f"  Richardson (grains): extrapolations change by {_fmt(rich['changes'])}"
+              f" against the runs' {_fmt(rich['run_changes'])}", flush=True)
         if args.floor:
             print(f"  floor (median, Cr {REFERENCE_COURANT} x (1 - r)): grains L1"
                   f" {r['floor']['median']['grains_l1']:.3g}, fluid L1"

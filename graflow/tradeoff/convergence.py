@@ -124,3 +124,48 @@ def observed_orders(errors: list[float], ratio: float = 2.0) -> list[float]:
     e = np.asarray(errors, float)
     with np.errstate(divide="ignore", invalid="ignore"):
         return [float(v) for v in np.log(e[:-1] / e[1:]) / np.log(ratio)]
+
+
+def richardson_errors(runs: list, reference, ratio: float = 2.0) -> dict[str, dict]:
+    """Is a run's Δt error a smooth function of Δt? ``runs`` at time steps falling by
+    ``ratio`` from one to the next (same scene, same output times as ``reference``).
+
+    For each phase and each successive pair (coarse c, fine c/ratio), the first-order
+    Richardson extrapolation E = (ratio·P_fine − P_coarse)/(ratio − 1) of the
+    equivalent-thickness profiles P (every output time after 0, on the reference's cells).
+    Where the error is A·Δt + B·Δt² + … this removes the A term. Returned per phase, relative
+    to Σ|P_ref| as in :func:`distance`:
+
+    * ``against_reference``: L1 of E − P_ref for each pair; it cannot fall below the
+      reference's own error;
+    * ``changes``: L1 of E_k − E_{k+1} between successive pairs. These need no reference:
+      where the answer depends smoothly on Δt they fall at order 2 (by ratio² per level); where
+      it does not (a discrete switch that some Δt take and others do not) they fall no faster
+      than the errors themselves;
+    * ``run_changes``: L1 of P_k − P_{k+1}, the runs' own successive changes (order 1 where
+      the error is first order), to set beside ``changes``.
+
+    So an observed order below 1 at the coarse end, with changes well below the errors and
+    falling at about order 2, is a second-order term still large there, not a failure to
+    converge."""
+    p_ref = phase_profiles(reference)
+    profiles = [phase_profiles(r) for r in runs]
+    out = {}
+    for phase in PHASES:
+        b = p_ref[phase][1:]
+        norm = np.abs(b).sum()
+        if norm == 0:
+            out[phase] = {"against_reference": [0.0] * (len(runs) - 1),
+                          "changes": [0.0] * (len(runs) - 2),
+                          "run_changes": [0.0] * (len(runs) - 1)}
+            continue
+        on_ref = [np.array([np.interp(reference.x, r.x, p[phase][k])
+                            for k in range(1, len(r.times))]) for r, p in zip(runs, profiles)]
+        ext = [(ratio * fine - coarse) / (ratio - 1.0)
+               for coarse, fine in zip(on_ref[:-1], on_ref[1:])]
+        out[phase] = {"against_reference": [float(np.abs(e - b).sum() / norm) for e in ext],
+                      "changes": [float(np.abs(e0 - e1).sum() / norm)
+                                  for e0, e1 in zip(ext[:-1], ext[1:])],
+                      "run_changes": [float(np.abs(p0 - p1).sum() / norm)
+                                      for p0, p1 in zip(on_ref[:-1], on_ref[1:])]}
+    return out

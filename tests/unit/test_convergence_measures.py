@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from graflow.tradeoff.convergence import distance, fronts, regime_fractions
+from graflow.tradeoff.convergence import distance, fronts, regime_fractions, richardson_errors
 
 PHI_G = 0.6
 H_MIN = 1e-4
@@ -76,3 +76,50 @@ def test_the_body_front_leaves_out_a_residue_patch_that_the_farthest_front_count
     surge = _grains_only([0.2, 0.2, 0.0, 0.0, 0.0105, 0.0])
     surge.x = np.arange(6) + 0.5
     assert fronts(surge, body=True)["grains"][1] == 4.5
+
+
+def _grain_profile(values):
+    """A grain layer of thickness ``values`` [m] on cells 1 m wide at two output times."""
+    return _grains_only(list(values))
+
+
+EXACT = np.array([0.02, 0.03, 0.01, 0.005])
+SHAPE_A = np.array([1.0, -0.5, 0.25, 0.1]) * 1e-3  # first-order error per unit Courant number
+SHAPE_B = np.array([-0.3, 0.8, 0.2, -0.1]) * 1e-3  # second-order term
+
+
+def test_richardson_changes_fall_at_second_order_for_a_smooth_error():
+    # P(c) = exact + A c + B c²: the first-order extrapolations from (c, c/2) differ from the
+    # exact answer by −B c²/2, so successive ones differ by 3/8 B c² and fall 4 times per level
+    courants = [0.4, 0.2, 0.1, 0.05]
+    runs = [_grain_profile(EXACT + SHAPE_A * c + SHAPE_B * c * c) for c in courants]
+    ref = _grain_profile(EXACT)
+    r = richardson_errors(runs, ref)["grains"]
+    norm = PHI_G * EXACT.sum()
+    b = PHI_G * np.abs(SHAPE_B).sum()
+    assert r["against_reference"] == pytest.approx([b * c * c / 2 / norm
+                                                    for c in (0.4, 0.2, 0.1)], rel=1e-9)
+    assert r["changes"] == pytest.approx([b * 3 / 8 * c * c / norm for c in (0.4, 0.2)],
+                                         rel=1e-9)
+    assert r["changes"][0] / r["changes"][1] == pytest.approx(4.0)
+    # the runs' own successive changes are A c/2 + 3/4 B c²: at c = 0.4 the second-order
+    # term is large enough that their first ratio is 1.6, not 2 (an "order" of 0.69)
+    expected = [PHI_G * np.abs(SHAPE_A * c / 2 + 0.75 * SHAPE_B * c * c).sum() / norm
+                for c in (0.4, 0.2, 0.1)]
+    assert r["run_changes"] == pytest.approx(expected, rel=1e-9)
+    assert r["run_changes"][0] / r["run_changes"][1] < 1.7
+    assert richardson_errors(runs, ref)["fluid"]["changes"] == [0.0, 0.0]  # no fluid at all
+
+
+def test_richardson_changes_do_not_fall_where_the_answer_jumps_with_dt():
+    # a first-order error plus a switch that two of the four time steps take (a cell's
+    # content decided by whether some event falls inside a step): the extrapolations keep
+    # the switch's size, so their changes do not fall with Δt
+    courants = [0.4, 0.2, 0.1, 0.05]
+    jump = np.array([0.0, 0.0, 2e-4, -2e-4])
+    runs = [_grain_profile(EXACT + SHAPE_A * c + (jump if k % 2 else 0.0))
+            for k, c in enumerate(courants)]
+    r = richardson_errors(runs, _grain_profile(EXACT))["grains"]
+    norm = PHI_G * EXACT.sum()
+    # each extrapolation carries ±2 (or 1) times the jump: changes of 3 jumps' size, constant
+    assert r["changes"] == pytest.approx([3 * PHI_G * 4e-4 / norm] * 2, rel=1e-9)
