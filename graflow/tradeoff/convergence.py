@@ -81,6 +81,13 @@ def regime_fractions(result, threshold: float | None = None) -> np.ndarray:
     return out
 
 
+def _on_reference_cells(run, profile: np.ndarray, reference) -> np.ndarray:
+    """``profile`` (time, cell) of ``run`` at every output time after 0, interpolated onto
+    the cell centres of ``reference``."""
+    return np.array([np.interp(reference.x, run.x, profile[k])
+                     for k in range(1, len(run.times))])
+
+
 def distance(run, reference, threshold: float = 1e-3) -> dict[str, float]:
     """Distance of ``run`` from ``reference`` (same scene, same output times):
 
@@ -99,8 +106,7 @@ def distance(run, reference, threshold: float = 1e-3) -> dict[str, float]:
     out = {}
     p, p_ref = phase_profiles(run), phase_profiles(reference)
     for phase in PHASES:
-        a = np.array([np.interp(reference.x, run.x, p[phase][k])
-                      for k in range(1, len(run.times))])
+        a = _on_reference_cells(run, p[phase], reference)
         b = p_ref[phase][1:]
         norm = np.abs(b).sum()
         out[f"{phase}_l1"] = float(np.abs(a - b).sum() / norm) if norm > 0 else 0.0
@@ -147,7 +153,9 @@ def richardson_errors(runs: list, reference, ratio: float = 2.0) -> dict[str, di
 
     So an observed order below 1 at the coarse end, with changes well below the errors and
     falling at about order 2, is a second-order term still large there, not a failure to
-    converge."""
+    converge. (On graflow's runs, single-medium ones included, they fall at about order 1:
+    the limiter, wet/dry cells and stopping friction make the error Lipschitz in Δt but not
+    smooth; docs/two-phase.md Section 6.)"""
     p_ref = phase_profiles(reference)
     profiles = [phase_profiles(r) for r in runs]
     out = {}
@@ -159,8 +167,7 @@ def richardson_errors(runs: list, reference, ratio: float = 2.0) -> dict[str, di
                           "changes": [0.0] * (len(runs) - 2),
                           "run_changes": [0.0] * (len(runs) - 1)}
             continue
-        on_ref = [np.array([np.interp(reference.x, r.x, p[phase][k])
-                            for k in range(1, len(r.times))]) for r, p in zip(runs, profiles)]
+        on_ref = [_on_reference_cells(r, p[phase], reference) for r, p in zip(runs, profiles)]
         ext = [(ratio * fine - coarse) / (ratio - 1.0)
                for coarse, fine in zip(on_ref[:-1], on_ref[1:])]
         out[phase] = {"against_reference": [float(np.abs(e - b).sum() / norm) for e in ext],
