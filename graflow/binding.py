@@ -106,13 +106,14 @@ def bed_geometry(grid: Grid1D, static_faces: bool | None = None) -> BedGeometry:
     """The kernels' geometry record of ``grid``: a :class:`PlainBed` where the
     single-medium kernels need no balanced reconstruction (``static_faces`` given: a
     frictional medium, True, or a fluid, False; :func:`is_plain_bed`), else a
-    :class:`BedGeometry`, whose kernels decide at run time."""
+    :class:`BedGeometry`, whose kernels decide at run time. A still bed (``bed.velocity``
+    0) gets ``u_wall`` None: the friction loops then compile without it."""
     fluid = static_faces is not None and not static_faces and int(grid.left) != PERIODIC
     plain = static_faces is not None and is_plain_bed(grid.gs_c, grid.gc_e, fluid)
     return (PlainBed if plain else BedGeometry)(
         grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, grid.r_e, grid.inv_r_c, grid.hoop,
-        grid.u_wall, grid.wall_offset_left, grid.wall_offset_right, int(grid.left),
-        int(grid.right), float(grid.dx))
+        grid.u_wall if np.any(grid.u_wall != 0.0) else None, grid.wall_offset_left,
+        grid.wall_offset_right, int(grid.left), int(grid.right), float(grid.dx))
 
 
 class Gauges:

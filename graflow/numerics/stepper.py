@@ -17,7 +17,7 @@ are reconstructed as lakes at rest, and its fluxes are limited by the draining t
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 from numba.extending import overload
 
 from graflow.jit import borrowing_kernel
@@ -379,7 +379,8 @@ def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r
         if first:
             kf[j] = manning_coefficient(hn, g, n_manning, h_min)
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
-        u = manning_velocity(u_star - u_wall[j], dt_f, kf[j]) + u_wall[j]
+        u_b = _wall_speed(u_wall, j)
+        u = manning_velocity(u_star - u_b, dt_f, kf[j]) + u_b
         qn = hn * u
         h_out[j] = hn
         q_out[j] = qn
@@ -411,7 +412,8 @@ def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, 
         u_star = _friction_velocity(qn, hn, h_min)  # the friction acts on the true velocity
         normal = gc_c[j] + kappa_c[j] * u_star * u_star
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
-        u = _friction(fr, u_star - u_wall[j], hn, dt_f, normal, h_min) + u_wall[j]
+        u_b = _wall_speed(u_wall, j)
+        u = _friction(fr, u_star - u_b, hn, dt_f, normal, h_min) + u_b
         qn = hn * u
         h_out[j] = hn
         q_out[j] = qn
@@ -459,6 +461,30 @@ def _balanced_edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):
                     hl[g], hr[g], ql[g], qr[g] = hl[img], hr[img], ql[img], qr[img]
     else:
         _plain_edges(h, q, w, sch, a, b)
+
+
+def _wall_speed(u_wall, j):
+    """The bed's velocity along itself at cell j [m s-1]: ``u_wall[j]``, or 0 where the
+    binding found the bed still and handed None (:func:`graflow.binding.bed_geometry`);
+    kernels only."""
+    # jitted code never calls this body (the overload below selects at compile time);
+    # with NUMBA_DISABLE_JIT=1 it is the implementation
+    return 0.0 if u_wall is None else u_wall[j]
+
+
+@overload(_wall_speed, inline="always", jit_options={"error_model": "numpy"})
+def _select_wall_speed(u_wall, j):
+    """A still bed (``u_wall`` None) compiles the constant 0: the friction loops then read no
+    array of zeros (u* − 0 folds away; the + 0 that stays keeps the result's bits, −0 → +0,
+    as before)."""
+    if isinstance(u_wall, types.NoneType):
+        def still(u_wall, j):
+            return 0.0
+        return still
+
+    def moving(u_wall, j):
+        return u_wall[j]
+    return moving
 
 
 def _edges(geo, h, q, w, sch, wb, var_idx, n_var, shore, c0, c1):

@@ -85,10 +85,26 @@ def test_the_binding_picks_the_classes_the_scene_needs(name, numerics, flux, bed
 
 
 def _generic(records):
-    """The same records with the base classes: every choice made at run time."""
+    """The same records with the base classes: every choice made at run time (a still bed's
+    u_wall, None, as the array of zeros it stands for)."""
     s, w, geo, fr, sch, gauges = records
-    return (s, w, BedGeometry(*geo), LayerFriction(*fr), sch._replace(flux=int(sch.flux.code)),
-            gauges)
+    geo = BedGeometry(*geo)
+    if geo.u_wall is None:
+        geo = geo._replace(u_wall=np.zeros_like(geo.gs_c))
+    return (s, w, geo, LayerFriction(*fr), sch._replace(flux=int(sch.flux.code)), gauges)
+
+
+@pytest.mark.parametrize("velocity", [0.0, 0.3])
+def test_a_still_bed_hands_no_wall_velocity(velocity):
+    # the friction loops compile without the bed's velocity where it is 0 everywhere
+    scene = _scene("granular_dam_break.yaml")
+    scene = scene.model_copy(update={"bed": scene.bed.model_copy(update={"velocity": velocity})})
+    path, _ = stepper_for(scene)
+    u_wall = path.records[2].u_wall
+    if velocity == 0.0:
+        assert u_wall is None
+    else:
+        assert np.all(u_wall == velocity)
 
 
 SPECIALISED_RUNS = [

@@ -19,10 +19,11 @@ from .exact import observed_orders
 G = 9.81
 
 
-def _uniform(kind, h, u0, slope, end, length, times, rheology=None, **media):
+def _uniform(kind, h, u0, slope, end, length, times, rheology=None, bed_velocity=0.0,
+             **media):
     sections = dict(domain={"origin": 0.0, "length": length, "cells": 4, "left": "periodic",
                             "right": "periodic"},
-                    bed={"kind": "constant", "inclination": slope},
+                    bed={"kind": "constant", "inclination": slope, "velocity": bed_velocity},
                     numerics={"end_time": end, "output_times": list(times), "courant": 0.4},
                     **media)
     if kind == "fluid":
@@ -92,6 +93,45 @@ def test_manning_approaches_normal_velocity(report):
                      fluid={"manning_n": 0.03})
     u = _velocity_series(run(scene), "fluid_layer")
     np.testing.assert_allclose(u, np.sqrt(a / k), rtol=1e-13)
+
+
+def test_coulomb_on_a_moving_bed_drags_the_grains_to_its_speed():
+    # a level bed moving at V = 0.5 m/s under grains at rest: the friction acts on u − V, so
+    # u = μ g t (δ = 30°) until t_s = V/(μ g), then the grains ride on the bed, u = V exactly
+    # (the stopping rule on the relative velocity); the moving-bed loop of the binding
+    v_bed, mu = 0.5, np.tan(np.radians(30.0))
+    t_s = v_bed / (mu * G)
+    times = np.array([0.0, 0.3, 0.8, 1.2, 3.0]) * t_s
+    scene = _uniform("grains", 0.01, 0.0, 0.0, times[-1], 0.04, times,
+                     rheology={"kind": "coulomb", "friction_angle": 30.0},
+                     bed_velocity=v_bed)
+    r = run(scene)
+    u = _velocity_series(r, "grain_layer")
+    before = r.times < 0.95 * t_s
+    np.testing.assert_allclose(u[before], mu * G * r.times[before], rtol=1e-12)
+    assert np.all(u[r.times > 1.05 * t_s] == v_bed)
+
+
+def test_manning_on_a_moving_bed_relaxes_to_its_speed():
+    # water at rest on a level bed moving at V: w = u − V obeys w' = −k|w|w, w = w0/(1 + k|w0|t)
+    # with w0 = −V; first order in Δt (the implicit step, as on a still bed), and u = V is a
+    # fixed point
+    v_bed, n, h = 0.4, 0.03, 0.1
+    k = G * n**2 / h ** (4.0 / 3.0)
+    times = np.linspace(0, 4.0, 9)
+    errors, dts = [], []
+    for length in (4.0, 2.0, 1.0):
+        scene = _uniform("fluid", h, 0.0, 0.0, 4.0, length, times, bed_velocity=v_bed,
+                         fluid={"manning_n": n})
+        r = run(scene)
+        u = _velocity_series(r, "fluid_layer")
+        errors.append(np.abs(u - (v_bed - v_bed / (1.0 + k * v_bed * r.times))).max())
+        dts.append(4.0 / r.steps)
+    _, order = observed_orders(1.0 / np.array(dts), errors)
+    assert order >= 0.9 and errors[-1] < 1e-2 * v_bed
+    scene = _uniform("fluid", h, v_bed, 0.0, 4.0, 1.0, times, bed_velocity=v_bed,
+                     fluid={"manning_n": n})
+    assert np.all(_velocity_series(run(scene), "fluid_layer") == v_bed)
 
 
 MU_I = {"kind": "mu_i", "mu1": 0.381863, "mu2": 0.643468, "beta": 0.136,
