@@ -107,11 +107,16 @@ def bed_geometry(grid: Grid1D, static_faces: bool | None = None) -> BedGeometry:
     single-medium kernels need no balanced reconstruction (``static_faces`` given: a
     frictional medium, True, or a fluid, False; :func:`is_plain_bed`), else a
     :class:`BedGeometry`, whose kernels decide at run time. A still bed (``bed.velocity``
-    0) gets ``u_wall`` None: the friction loops then compile without it."""
+    0) gets ``u_wall`` None, a plane (weights 1, no hoop term) ``r_e``, ``inv_r_c`` and
+    ``hoop`` None: the update loops then compile without them."""
     fluid = static_faces is not None and not static_faces and int(grid.left) != PERIODIC
     plain = static_faces is not None and is_plain_bed(grid.gs_c, grid.gc_e, fluid)
+    axisymmetric = bool(np.any(grid.r_e != 1.0) or np.any(grid.inv_r_c != 1.0)
+                        or np.any(grid.hoop != 0.0))
     return (PlainBed if plain else BedGeometry)(
-        grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c, grid.r_e, grid.inv_r_c, grid.hoop,
+        grid.gs_c, grid.gc_c, grid.gc_e, grid.kappa_c,
+        grid.r_e if axisymmetric else None, grid.inv_r_c if axisymmetric else None,
+        grid.hoop if axisymmetric else None,
         grid.u_wall if np.any(grid.u_wall != 0.0) else None, grid.wall_offset_left,
         grid.wall_offset_right, int(grid.left), int(grid.right), float(grid.dx))
 

@@ -69,17 +69,18 @@ class LayerWork(NamedTuple):
 class BedGeometry(NamedTuple):
     """The bed and domain of :class:`graflow.grid.Grid1D`: g sinζ and g cosζ at cells
     (gs_c, gc_c) and edges (gc_e), the curvature κ at cells, the axisymmetric face weights
-    r_e, 1/r at cells, the hoop coefficient, the bed's tangential velocity u_wall (None on a
-    still bed: a compile-time choice, as the record classes are), the wall offsets and
-    boundary codes of both ends, and the cell size dx."""
+    r_e, 1/r at cells and the hoop coefficient (all three None on a plane), the bed's
+    tangential velocity u_wall (None on a still bed; both are compile-time choices, as the
+    record classes are), the wall offsets and boundary codes of both ends, and the cell size
+    dx."""
 
     gs_c: np.ndarray
     gc_c: np.ndarray
     gc_e: np.ndarray
     kappa_c: np.ndarray
-    r_e: np.ndarray
-    inv_r_c: np.ndarray
-    hoop: np.ndarray
+    r_e: np.ndarray | None
+    inv_r_c: np.ndarray | None
+    hoop: np.ndarray | None
     u_wall: np.ndarray | None
     wall_offset_left: np.ndarray
     wall_offset_right: np.ndarray

@@ -129,6 +129,52 @@ def _friction_velocity(qn, hn, h_min):
     return u
 
 
+def _flux_divergence(lam, r_e, inv_r_c, H, j, jm, jp):
+    """Δt/Δx (r_{j+½} H_{j+½} − r_{j−½} H_{j−½}) / r_j of the face values H: on a plane
+    (``r_e`` None, the binding's choice: every weight 1) Δt/Δx (H_{j+½} − H_{j−½}), the same
+    bits without the three weight arrays; kernels only."""
+    # jitted code never calls this body (the overload below selects at compile time);
+    # with NUMBA_DISABLE_JIT=1 it is the implementation
+    if r_e is None:
+        return lam * (H[j] - H[jm])
+    return lam * (r_e[jp] * H[j] - r_e[j] * H[jm]) * inv_r_c[j]
+
+
+@overload(_flux_divergence, inline="always", jit_options={"error_model": "numpy"})
+def _select_flux_divergence(lam, r_e, inv_r_c, H, j, jm, jp):
+    """The plane form where ``r_e`` is None, the axisymmetric one otherwise."""
+    if isinstance(r_e, types.NoneType):
+        def plane(lam, r_e, inv_r_c, H, j, jm, jp):
+            return lam * (H[j] - H[jm])
+        return plane
+
+    def axisymmetric(lam, r_e, inv_r_c, H, j, jm, jp):
+        return lam * (r_e[jp] * H[j] - r_e[j] * H[jm]) * inv_r_c[j]
+    return axisymmetric
+
+
+def _hoop_source(dt, hoop, j, gc, h):
+    """Δt · the hoop pressure source ½ g cosζ h² h/r of cell j (axisymmetric); 0 on a plane
+    (``hoop`` None); kernels only."""
+    # jitted code never calls this body (the overload below selects at compile time);
+    # with NUMBA_DISABLE_JIT=1 it is the implementation
+    return 0.0 if hoop is None else dt * hoop[j] * 0.5 * gc * h * h
+
+
+@overload(_hoop_source, inline="always", jit_options={"error_model": "numpy"})
+def _select_hoop_source(dt, hoop, j, gc, h):
+    """The constant 0 where ``hoop`` is None (a plane: the + 0 that stays keeps the bits of
+    the sum, as the zero term did), the hoop term otherwise."""
+    if isinstance(hoop, types.NoneType):
+        def plane(dt, hoop, j, gc, h):
+            return 0.0
+        return plane
+
+    def axisymmetric(dt, hoop, j, gc, h):
+        return dt * hoop[j] * 0.5 * gc * h * h
+    return axisymmetric
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _stage_cell(h, q, h0, q0, j, jm, jp, a0, a1, lam, dt, Hh, Hq, gs_c, gc_c, r_e, inv_r_c,
                 hoop, neg_tol):
@@ -136,9 +182,9 @@ def _stage_cell(h, q, h0, q0, j, jm, jp, a0, a1, lam, dt, Hh, Hq, gs_c, gc_c, r_
     type): the forward-Euler value he of h (the flux difference; a round-off below zero
     becomes 0) and the Heun combinations hn, qn of h and q, with the gravity g sinζ h and
     hoop pressure sources in q (Eqs. 66–71), before any friction."""
-    he = h[j] - lam * (r_e[jp] * Hh[j] - r_e[j] * Hh[jm]) * inv_r_c[j]
-    qe = (q[j] - lam * (r_e[jp] * Hq[j] - r_e[j] * Hq[jm]) * inv_r_c[j]
-          + dt * gs_c[j] * h[j] + dt * hoop[j] * 0.5 * gc_c[j] * h[j] * h[j])
+    he = h[j] - _flux_divergence(lam, r_e, inv_r_c, Hh, j, jm, jp)
+    qe = (q[j] - _flux_divergence(lam, r_e, inv_r_c, Hq, j, jm, jp)
+          + dt * gs_c[j] * h[j] + _hoop_source(dt, hoop, j, gc_c[j], h[j]))
     if he < 0.0 and he > neg_tol:
         he = 0.0  # round-off at a drying front
     return he, a0 * h0[j] + a1 * he, a0 * q0[j] + a1 * qe
@@ -188,7 +234,7 @@ def _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad):
     n = h.shape[0] - 2 * ng
     for i in range(n):
         j = ng + i
-        he = h[j] - lam * (r_e[j + 1] * Hh[j] - r_e[j] * Hh[j - 1]) * inv_r_c[j]
+        he = h[j] - _flux_divergence(lam, r_e, inv_r_c, Hh, j, j - 1, j + 1)
         hn, qn = h_out[j], q_out[j]
         if he < neg_tol:  # a stage value below round-off: positivity lost
             bad[BAD_CELL] = i

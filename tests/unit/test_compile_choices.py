@@ -86,12 +86,30 @@ def test_the_binding_picks_the_classes_the_scene_needs(name, numerics, flux, bed
 
 def _generic(records):
     """The same records with the base classes: every choice made at run time (a still bed's
-    u_wall, None, as the array of zeros it stands for)."""
+    u_wall and a plane's weights, None, as the arrays they stand for)."""
     s, w, geo, fr, sch, gauges = records
     geo = BedGeometry(*geo)
     if geo.u_wall is None:
         geo = geo._replace(u_wall=np.zeros_like(geo.gs_c))
+    if geo.r_e is None:
+        n_tot = geo.gs_c.shape[0]
+        geo = geo._replace(r_e=np.ones(n_tot + 1), inv_r_c=np.ones(n_tot),
+                           hoop=np.zeros(n_tot))
     return (s, w, geo, LayerFriction(*fr), sch._replace(flux=int(sch.flux.code)), gauges)
+
+
+@pytest.mark.parametrize("geometry", ["cartesian", "axisymmetric"])
+def test_a_plane_hands_no_radial_weights(geometry):
+    # the update loops compile the plane flux difference where every weight is 1
+    scene = _scene("dam_break_wet.yaml")
+    domain = scene.domain.model_copy(update={"geometry": geometry, "origin": 0.0,
+                                             "left": "wall"})
+    path, _ = stepper_for(scene.model_copy(update={"domain": domain}))
+    geo = path.records[2]
+    if geometry == "cartesian":
+        assert geo.r_e is None and geo.inv_r_c is None and geo.hoop is None
+    else:
+        assert geo.r_e.shape == (geo.gs_c.shape[0] + 1,) and geo.hoop.max() > 0.0
 
 
 @pytest.mark.parametrize("velocity", [0.0, 0.3])
