@@ -122,12 +122,9 @@ def deviation_norm(base, disturbed, start: float, gravity: float = 9.81,
 def growth_rate(cells: int, wavelength: float, slope: float, t_end: float, outputs: int,
                 state: dict = STATE, length: float = LENGTH, courant: float = 0.4):
     """``(σ, E)``: the fitted rate [s-1] and the norm at the output times."""
-    base, disturbed = (run(scene(cells, wavelength, a, slope, t_end, outputs, state, courant,
-                                 length)) for a in (0.0, AMPLITUDE))
-    for r in (base, disturbed):
-        if r.status != "completed":
-            raise RuntimeError(f"the {'disturbed' if r is disturbed else 'base'} run did not "
-                               f"complete: {r.failure.message if r.failure else r.status}")
+    base, disturbed = (_dtc.completed(run(scene(cells, wavelength, a, slope, t_end, outputs,
+                                                state, courant, length)), f"the {what} run")
+                       for a, what in ((0.0, "base"), (AMPLITUDE, "disturbed")))
     E = deviation_norm(base, disturbed, window_start(state, t_end), length=length)
     t = np.asarray(base.times)
     sigma = float(np.polyfit(t[1:], 0.5 * np.log(E[1:]), 1)[0])

@@ -83,14 +83,18 @@ def with_numerics(data: dict, courant: float | None = None, cells: int | None = 
     return out
 
 
-def completed_run(data: dict):
-    """The run of the scene mapping ``data``; a run that did not complete raises (its
-    figures would be those of a truncated or blown-up state)."""
-    result = run(parse_scene(data))
+def completed(result, what: str):
+    """``result``; a run that did not complete raises, naming ``what`` and its diagnostic
+    (its figures would be those of a truncated or blown-up state)."""
     if result.status != "completed":
         message = result.failure.message if result.failure is not None else "no diagnostic"
-        raise RuntimeError(f"{data.get('title', 'a run')} did not complete: {message}")
+        raise RuntimeError(f"{what} did not complete: {message}")
     return result
+
+
+def completed_run(data: dict):
+    """The run of the scene mapping ``data``, checked by :func:`completed`."""
+    return completed(run(parse_scene(data)), data.get("title", "a run"))
 
 
 def sensitivity_floor(data: dict, courant: float = REFERENCE_COURANT, reference=None,
