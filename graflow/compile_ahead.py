@@ -2,28 +2,33 @@
 
 numba compiles one kernel at a time, in one process, and the two-phase path's cell update
 (``mixture_stepper.update_stack`` with the kernels below it: the friction batches, the
-coupled μ(Iv) solve, the mass transfer) is about half of a cold first run. Where the cache
-holds no ``advance_stack`` for the run's records and the machine has two cores or more,
-:func:`compile_two_phase_ahead` splits that compile between two processes:
+coupled μ(Iv) solve, the mass transfer) is about half of a cold first run. The time loop
+``advance_stack`` takes ``update_stack`` and the face fluxes ``_stage`` as first-class
+functions (``mixture_stepper.time_loop``): each of the three is compiled by itself, and the
+time loop needs only the others' signatures. Where the cache holds no ``update_stack`` for
+the run's records and the machine has two cores or more, :func:`compile_two_phase_ahead`
+(``TwoPhaseStepper.prepare``, before the run's first output) splits the compile between
+two processes:
 
 * a helper process (``python -c`` :data:`HELPER`, the same graflow on ``PYTHONPATH``)
-  compiles ``update_stack`` for the run's argument types and writes numba's cache, as any
-  run does;
+  compiles ``update_stack`` for the run's argument types, then the diagnostics of the
+  outputs, and writes numba's cache, as any run does;
 * meanwhile this process compiles the largest kernel below ``update_stack``, the coupled
   μ(Iv) solve of the friction batch (:func:`parent_compiles`), then the face fluxes
-  (``mixture_stepper._stage`` and below) and the gauge kernels. When the helper's typing
-  reaches the coupled solve it waits until this process has written it (the helper's
-  standard input closes: :func:`_load_when_ready`) and loads it from the cache.
+  (``mixture_stepper._stage`` and below) and the time loop (with the gauge kernels). When
+  the helper's typing reaches the coupled solve it waits until this process has written it
+  (the helper's standard input closes: :func:`_load_when_ready`) and loads it from the
+  cache.
 
-This process then waits for the helper, and the time loop's own compile loads
-``update_stack`` from the cache. Which kernels go where was measured (docs/contributing.md,
-"Two cores for a first two-phase run"): each process should take about as long as the other.
-The numbers are the same: the same code compiled for the same types (each cache entry is
-the one a serial compile would have written). If the helper fails or takes longer than
-``timeout``, the time loop compiles ``update_stack`` itself, as without this module; if this
-process cannot compile the coupled solve, the helper compiles it. ``GRAFLOW_COMPILE_AHEAD=0``
-turns it off. The helper reports what it loaded and how long it took
-(:data:`LAST_HELPER_REPORT`).
+This process then waits for the helper, and the time loop's first call loads
+``update_stack`` from the cache (and the first output the diagnostics). Which kernels go
+where was measured (docs/contributing.md, "Two cores for a first two-phase run"): each
+process should take about as long as the other. The numbers are the same: the same code
+compiled for the same types (each cache entry is the one a serial compile would have
+written). If the helper fails or takes longer than ``timeout``, the time loop compiles
+``update_stack`` itself, as without this module; if this process cannot compile the coupled
+solve, the helper compiles it. ``GRAFLOW_COMPILE_AHEAD=0`` turns it off. The helper reports
+what it loaded and how long it took (:data:`LAST_HELPER_REPORT`).
 
 :func:`is_cached` tells whether numba's on-disk cache holds an entry a process can load,
 without compiling or loading it (graflow.kernel_cache builds the "compiling kernels" notice
@@ -47,7 +52,7 @@ HELPER = r"""
 import json, sys, time
 t0 = time.perf_counter()
 from graflow.schemas import Scene
-from graflow.two_phase import TwoPhaseStepper
+from graflow.two_phase import TwoPhaseStepper, diagnostics_types
 from graflow.compile_ahead import stack_update_signature, parent_compiles, _load_when_ready
 from graflow.numerics import mixture_stepper as ms
 stepper = TwoPhaseStepper(Scene.from_json(sys.stdin.readline()))
@@ -55,15 +60,19 @@ theirs = [kernel for kernel, _ in parent_compiles(stepper)]
 waited = _load_when_ready(sys.stdin, theirs)
 t1 = time.perf_counter()
 ms.update_stack.compile(stack_update_signature(stepper))
+t2 = time.perf_counter()
+ms.diagnostics.compile(diagnostics_types(stepper.grid, stepper.p))
 print(json.dumps({"loaded": [k.py_func.__name__ for k in theirs
                              if sum(k.stats.cache_hits.values())],
-                  "start_s": round(t1 - t0, 2), "compile_s": round(time.perf_counter() - t1, 2),
+                  "start_s": round(t1 - t0, 2), "compile_s": round(t2 - t1, 2),
+                  "diagnostics_s": round(time.perf_counter() - t2, 2),
                   "waited_s": round(sum(waited), 2)}))
 """
 
 #: what the last helper printed, or None: ``loaded`` (what of :func:`parent_compiles` it
 #: loaded from the cache), ``start_s`` (its imports and set-up), ``compile_s``
-#: (update_stack's compile, waiting included), ``waited_s`` (for this process) and
+#: (update_stack's compile, waiting included), ``diagnostics_s`` (the diagnostics' compile),
+#: ``waited_s`` (for this process) and
 #: ``parent_waited_s`` (this process's wait for it), wall seconds; for tests and benchmarks
 LAST_HELPER_REPORT: dict | None = None
 
@@ -80,8 +89,11 @@ def is_cached(kernel, leading=None) -> bool | None:
         cache = kernel._cache
         index = cache._cache_file._load_index()  # {} when missing or stale
         codegen = kernel.targetctx.codegen()
+        # an entry compiled for a Signature (return type given: the first-class kernels of
+        # mixture_stepper.time_loop) is keyed by it, one compiled for argument types by those
         return any(cache._index_key(key[0], codegen) == key
-                   and tuple(key[0][:n]) == tuple(leading or ()) for key in index)
+                   and tuple(getattr(key[0], "args", key[0])[:n]) == tuple(leading or ())
+                   for key in index)
     except Exception:  # noqa: BLE001 - a notice or a head start is never worth a failed run
         return None
 
@@ -98,16 +110,13 @@ def leading_types(stepper) -> tuple:
     return tuple(typeof(a) for a in args)
 
 
-def stack_update_signature(stepper) -> tuple:
-    """The argument types ``advance_stack`` calls ``update_stack`` with for ``stepper``
-    (a :class:`graflow.two_phase.TwoPhaseStepper`): state, stage input, weights, Δt, output
-    buffer and the records."""
-    from numba import float64, typeof
+def stack_update_signature(stepper):
+    """The numba signature ``advance_stack`` calls ``update_stack`` with for ``stepper``
+    (a :class:`graflow.two_phase.TwoPhaseStepper`): ``mixture_stepper.update_signature``,
+    return type included, which is the key of its cache entry."""
+    from graflow.numerics import mixture_stepper as ms
 
-    w, bed, sch, p, _gauges = stepper.records
-    arr = typeof(stepper.U)
-    return (arr, arr, float64, float64, float64, typeof(w.U1), typeof(w), typeof(bed),
-            typeof(sch), typeof(p))
+    return ms.update_signature(stepper.U, stepper.records)
 
 
 def parent_compiles(stepper) -> list[tuple]:
@@ -149,34 +158,12 @@ def _load_when_ready(stream, kernels) -> list[float]:
     return waited
 
 
-def _stage_signature(stepper) -> tuple:
-    """The argument types ``advance_stack`` calls ``_stage`` with: the bed coefficients are
-    None on a :class:`graflow.numerics.records.PlainStackBed` (mixture_stepper._stack_bed)."""
-    import numpy as np
-    from numba import int64, typeof
-
-    from graflow.numerics.records import PlainStackBed
-
-    w, bed, sch, p, _gauges = stepper.records
-    if isinstance(bed, PlainStackBed):
-        wb, var_idx = typeof(None), typeof(None)
-    else:
-        wb, var_idx = typeof(np.empty((2, 2))), typeof(np.empty(2, dtype=np.int64))
-    return (typeof(stepper.U), typeof(w), typeof(bed), typeof(sch), typeof(p), wb, var_idx,
-            int64)
-
-
-def _gauge_signatures(stepper) -> list[tuple]:
-    """``(dispatcher, argument types)`` of the gauge kernels ``advance_stack`` calls
-    (``mixture_stepper._sample``, ``_record_sample``): they do not depend on ``update_stack``,
-    so this process compiles them while it waits for the helper."""
-    from numba import float64, int64, typeof
-
+def _stage_signature(stepper):
+    """The numba signature ``advance_stack`` calls ``_stage`` with
+    (``mixture_stepper.stage_signature``)."""
     from graflow.numerics import mixture_stepper as ms
 
-    g = stepper.records[4]
-    return [(ms._sample, (typeof(stepper.U), typeof(g.idx), typeof(g.wgt), typeof(g.s0))),
-            (ms._record_sample, (typeof(g), int64, float64))]
+    return ms.stage_signature(stepper.U, stepper.records)
 
 
 class _Helper:
@@ -249,12 +236,10 @@ def _needs_ahead(stepper) -> str | None:
         return "off"
     from graflow.numerics import mixture_stepper as ms
 
-    if is_cached(ms.advance_stack, leading_types(stepper)) is not False:
+    if is_cached(ms.update_stack, tuple(stack_update_signature(stepper).args)) is not False:
         return "cached"
     if (os.cpu_count() or 1) < 2:
         return "one core"
-    if is_cached(ms.update_stack, stack_update_signature(stepper)):
-        return "cached"
     return None
 
 
@@ -302,8 +287,7 @@ def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
                 finally:
                     helper.release()  # the helper loads what is cached and goes on
             ms._stage.compile(_stage_signature(stepper))  # meanwhile, the face fluxes
-            for kernel, sig in _gauge_signatures(stepper):  # and the gauges
-                kernel.compile(sig)
+            ms.time_loop(stepper.U, stepper.records)  # and the time loop
             status = helper.finish(timeout)
             return status + (", started early" if early is not None and status == "parallel"
                              else "")

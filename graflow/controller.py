@@ -124,6 +124,10 @@ def active_hooks(hooks: RunHooks | None = None) -> RunHooks:
 class SteppedPath(Protocol):
     """What :func:`drive` needs of a solver path."""
 
+    def prepare(self) -> None:
+        """Called once before the first output: what the path does ahead of its run (the
+        two-phase path compiles its kernels on two cores, graflow.compile_ahead)."""
+
     def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
         """Advance towards ``t_end`` by at most ``max_steps`` steps: ``(t, steps, code)``."""
 
@@ -161,6 +165,7 @@ def drive(path: SteppedPath, num, ok_code: int, progress: ProgressCallback | Non
     ``hooks``: see :func:`active_hooks`."""
     hooks = active_hooks(hooks)
     wall0 = _time.perf_counter()
+    path.prepare()
     out_times = num.output_time_array()
     resume = hooks.resume
     wall_before = 0.0

@@ -5,13 +5,14 @@ The solver's kernels are ``@njit(cache=True)``: the first process compiles them 
 seconds) and writes numba's on-disk cache, later processes load it (well under a second).
 :func:`will_compile` tells the two apart without compiling or loading anything: it reads
 numba's cache index of each kernel a scene's path calls from Python (``stepper.advance`` for
-one medium; ``mixture_stepper.advance_stack`` and ``diagnostics`` for two phases), for the
+one medium; ``mixture_stepper.advance_stack``, the kernels it takes as first-class
+functions, ``update_stack`` and ``_stage``, and ``diagnostics`` for two phases), for the
 time loop the entry of the scene's own records (a law, a face flux, a bed: each compiles
 its own entry, graflow.numerics.records), wherever
 numba's cache locator puts it (``__pycache__`` beside the module, a user cache directory
 when the package is not writable, or ``NUMBA_CACHE_DIR``), and accepts an entry only when
-numba would: same source stamp, same bytecode, same CPU. The kernels these call are linked
-into the cached code, so their own caches do not matter.
+numba would: same source stamp, same bytecode, same CPU. The kernels these call as globals
+are linked into the cached code, so their own caches do not matter.
 """
 
 from __future__ import annotations
@@ -32,16 +33,36 @@ MESSAGE = "compiling kernels (first run only: about 7 s, 15 s with two phases)"
 
 
 def kernels(scene) -> tuple:
-    """The jitted kernels a run of ``scene`` calls from Python."""
+    """The jitted kernels a run of ``scene`` calls from Python (for two phases, the time
+    loop's first-class kernels too: each has its own cache entry,
+    graflow.numerics.mixture_stepper.time_loop)."""
     from graflow.solver import needs_two_phase
 
     if needs_two_phase(scene):
         from graflow.numerics import mixture_stepper
 
-        return (mixture_stepper.advance_stack, mixture_stepper.diagnostics)
+        return (mixture_stepper.advance_stack, mixture_stepper.update_stack,
+                mixture_stepper._stage, mixture_stepper.diagnostics)
     from graflow.numerics import stepper
 
     return (stepper.advance,)
+
+
+def _leading(path, kernel) -> tuple | None:
+    """The argument types whose cache entry of ``kernel`` a run of the path object ``path``
+    loads (the time loop: its records; a first-class kernel: its whole signature;
+    diagnostics: any)."""
+    if kernel.py_func.__name__ == "update_stack":
+        from graflow.numerics import mixture_stepper as ms
+
+        return tuple(ms.update_signature(path.U, path.records).args)
+    if kernel.py_func.__name__ == "_stage":
+        from graflow.numerics import mixture_stepper as ms
+
+        return tuple(ms.stage_signature(path.U, path.records).args)
+    if kernel.py_func.__name__ == "diagnostics":
+        return None
+    return stepper_leading_types(path)
 
 
 def leading_types(scene) -> tuple:
@@ -59,12 +80,13 @@ def will_compile(scenes: Iterable) -> bool:
     checked: dict[tuple, bool | None] = {}
     for scene in scenes:
         try:
-            needed = kernels(scene)
-            leading = leading_types(scene)
+            from graflow.solver import stepper_for
+
+            path = stepper_for(scene)[0]
+            needed = [(kernel, _leading(path, kernel)) for kernel in kernels(scene)]
         except Exception:  # noqa: BLE001 - not a scene the solver knows: no notice
             continue
-        for i, kernel in enumerate(needed):
-            first = leading if i == 0 else None  # the time loop; diagnostics: any entry
+        for kernel, first in needed:
             key = (id(kernel), first)
             if key not in checked:
                 checked[key] = is_cached(kernel, first)

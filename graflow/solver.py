@@ -85,6 +85,9 @@ class _LayerStepper:
     def gauge_next(self) -> int:
         return self.gauges.next
 
+    def prepare(self) -> None:
+        """Nothing to do before the first output (one medium compiles on one core)."""
+
     def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
         gauges = self.gauges
         t, k, code, gauges.next = stepper.advance(*self.records, t, t_end, max_steps,

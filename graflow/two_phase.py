@@ -121,6 +121,7 @@ class TwoPhaseStepper:
 
         self.scene, self.num = scene, scene.numerics
         self.compiled_ahead = None  # what compile_two_phase_ahead did, at the first advance
+        self._time_loop = None  # advance_stack for these records (mixture_stepper.time_loop)
         self.grid = grid = Grid1D.from_scene(scene)
         self.p = parameters(scene)
         self.U = initial_state(scene, grid)
@@ -153,12 +154,20 @@ class TwoPhaseStepper:
     def gauge_next(self) -> int:
         return self.gauges.next
 
+    def prepare(self) -> None:
+        """Before the first output (whose diagnostics a first run would compile on one
+        core): a first run compiles its kernels on two (graflow.compile_ahead)."""
+        if self.compiled_ahead is None:
+            self.compiled_ahead = compile_two_phase_ahead(self)
+
     def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
         if self.compiled_ahead is None:  # a first run compiles on two cores
             self.compiled_ahead = compile_two_phase_ahead(self)
+        if self._time_loop is None:
+            self._time_loop = ms.time_loop(self.U, self.records)
         gauges = self.gauges
-        t, k, code, gauges.next = ms.advance_stack(self.U, *self.records, t, t_end, max_steps,
-                                                   gauges.next)
+        t, k, code, gauges.next = self._time_loop(self.U, *self.records, t, t_end, max_steps,
+                                                  gauges.next, ms.update_stack, ms._stage)
         return t, k, code
 
     def state(self) -> np.ndarray:
@@ -219,6 +228,18 @@ def run_two_phase(scene, progress=None, progress_interval: float = 0.25, *,
     path = TwoPhaseStepper(scene)
     end = drive(path, scene.numerics, ms.OK, progress, progress_interval, hooks)
     return finish_run(path, end, scene.numerics, ms.OK)
+
+
+def diagnostics_types(grid: Grid1D, p) -> tuple:
+    """The numba argument types :func:`_diagnostic_fields` calls
+    ``mixture_stepper.diagnostics`` with (graflow.compile_ahead compiles it for them)."""
+    from numba import typeof
+
+    n = grid.n
+    row, codes = np.zeros((1, n)), np.zeros((1, n), dtype=np.int8)
+    return tuple(typeof(v) for v in (np.zeros((ms.ROWS, n + 2 * grid.ng)), grid.gc_c,
+                                     grid.kappa_c, grid.u_wall, p, grid.ng, row[0], row[0],
+                                     codes[0]))
 
 
 def _diagnostic_fields(states: np.ndarray, grid: Grid1D, p: np.ndarray) -> dict:

@@ -2,7 +2,8 @@
 
 numba's machine code has no symbols that ``perf`` can see, so the child process writes a
 ``/tmp/perf-<pid>.map`` (the JIT symbol-map format perf reads) with the address of every
-function in ``advance_stack``'s library, then advances the benchmark's saturated mixture
+function in the libraries of ``advance_stack`` and of the kernels it calls as first-class
+functions (``update_stack``, ``_stage``: graflow.numerics.mixture_stepper.time_loop), then advances the benchmark's saturated mixture
 dam break (workflows/benchmark_paths.py, N = 1e4) for ``--seconds``; the parent runs it under
 ``perf record`` and reports each kernel's share of the samples taken inside numba code
 (numba's ``NRT_incref``/``NRT_decref`` included: reference counts a kernel keeps). Needs
@@ -64,13 +65,19 @@ def child(case: str, cells: int, seconds: float) -> None:
     scene = scene_for(case, cells, 1e-3)
     path = TwoPhaseStepper(scene)
 
+    loop = ms.time_loop(path.U, path.records)
+
     def advance(steps):
-        return ms.advance_stack(path.U, *path.records, 0.0, 1e9, steps, 0)
+        return loop(path.U, *path.records, 0.0, 1e9, steps, 0, ms.update_stack, ms._stage)
 
     advance(1)  # compile
-    lib = ms.advance_stack.overloads[ms.advance_stack.signatures[0]].library
-    names = sorted(set(re.findall(r'define [^@]*@"?([^"( ]+)"?\(', lib.get_llvm_str())))
-    addrs = [(a, n) for n in names if (a := lib.get_pointer_to_function(n))]
+    addrs = []
+    for kernel in (ms.advance_stack, ms.update_stack, ms._stage):
+        lib = kernel.overloads[kernel.signatures[0]].library
+        names = sorted(set(re.findall(r'define [^@]*@"?([^"( ]+)"?\(', lib.get_llvm_str())))
+        addrs += [(a, n) for n in names if (a := lib.get_pointer_to_function(n))]
+    # a function linked into several libraries has an address in each: the first is kept
+    addrs = list({a: (a, n) for a, n in addrs}.values())
     # numba's reference counting lives in its runtime's library, not in the kernels': map it
     # too, so that a kernel that keeps reference counts shows them (graflow/jit.py)
     from numba.core.runtime import nrt

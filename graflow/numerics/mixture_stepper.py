@@ -484,53 +484,61 @@ def _stage(U, w, bed, sch, p, wb, var_idx, n_var):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _first_stage(U, w, bed, sch, p, dt):
+def _first_stage(U, w, bed, sch, p, dt, update):
     """The first forward-Euler stage into U1, redone with the same fluxes over Δt/2, at most
     max_step_halvings times, while it goes negative (as graflow.numerics.stepper); returns
-    ``(code, dt)``."""
-    code = update_stack(U, U, 0.0, 1.0, dt, w.U1, w, bed, sch, p)
+    ``(code, dt)``. One call site of ``update`` (each call site passes every record: the
+    time loop's code grows with them, docs/contributing.md)."""
     halvings = 0
-    while code == NEGATIVE_THICKNESS and halvings < sch.max_step_halvings:
+    while True:
+        code = update(U, U, 0.0, 1.0, dt, w.U1, w, bed, sch, p)
+        if code != NEGATIVE_THICKNESS or halvings >= sch.max_step_halvings:
+            return code, dt
         halvings += 1
         dt *= 0.5
-        code = update_stack(U, U, 0.0, 1.0, dt, w.U1, w, bed, sch, p)
-    return code, dt
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var):
+def _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var, update, stage):
     """The Runge–Kutta stages of one step from U, whose fluxes are in w.H, w.R (as
-    :func:`graflow.numerics.stepper._stages`, Eq. 105); returns ``(code, dt, out)``, the
-    result in U1 when ``out`` is 1, in U2 when it is 2."""
+    :func:`graflow.numerics.stepper._stages`, Eq. 105), with the cell update ``update``
+    (:func:`update_stack`) and the face fluxes ``stage`` (:func:`_stage`); returns ``(code,
+    dt, out)``, the result in U1 when ``out`` is 1, in U2 when it is 2."""
     stages, bad, dx = sch.stages, w.bad, bed.dx
-    code, dt = _first_stage(U, w, bed, sch, p, dt)
+    code, dt = _first_stage(U, w, bed, sch, p, dt, update)
     if code != OK or stages == 1:
         bad[BAD_BUFFER] = 1
         return code, dt, 1
-    a2 = _stage(w.U1, w, bed, sch, p, wb, var_idx, n_var)
     retries = 0
-    while (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
-           and retries < 8):
+    while True:
+        a2 = stage(w.U1, w, bed, sch, p, wb, var_idx, n_var)
+        if not (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
+                and retries < 8):
+            break
         retries += 1
         # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
         # per Euler stage) would be lost; redo the step with the second stage's speed
         a = a2
         dt = min(t_end - t, min(sch.courant, POSITIVITY_CFL) * dx / a2)
-        _stage(U, w, bed, sch, p, wb, var_idx, n_var)
-        code = update_stack(U, U, 0.0, 1.0, dt, w.U1, w, bed, sch, p)
+        stage(U, w, bed, sch, p, wb, var_idx, n_var)
+        code = update(U, U, 0.0, 1.0, dt, w.U1, w, bed, sch, p)
         if code != OK:
             bad[BAD_BUFFER] = 1
             return code, dt, 1
-        a2 = _stage(w.U1, w, bed, sch, p, wb, var_idx, n_var)
-    b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
-    code = update_stack(w.U1, U, b0, b1, dt, w.U2, w, bed, sch, p)
-    if code != OK or stages == 2:
-        bad[BAD_BUFFER] = 2
-        return code, dt, 2
-    _stage(w.U2, w, bed, sch, p, wb, var_idx, n_var)
-    code = update_stack(w.U2, U, 1.0 / 3.0, 2.0 / 3.0, dt, w.U1, w, bed, sch, p)
-    bad[BAD_BUFFER] = 1
-    return code, dt, 1
+    # the later stages: U2 from U1 (SSP-RK2: ½, ½; SSP-RK3: ¾, ¼), then, for SSP-RK3, U1
+    # from U2 (⅓, ⅔) after the fluxes of U2
+    src, dst, out = w.U1, w.U2, 2
+    for k in range(2, stages + 1):
+        if k == 3:
+            stage(w.U2, w, bed, sch, p, wb, var_idx, n_var)
+            src, dst, out = w.U2, w.U1, 1
+        b0, b1 = ((0.5, 0.5) if stages == 2
+                  else ((0.75, 0.25) if k == 2 else (1.0 / 3.0, 2.0 / 3.0)))
+        code = update(src, U, b0, b1, dt, dst, w, bed, sch, p)
+        if code != OK:
+            break
+    bad[BAD_BUFFER] = out
+    return code, dt, out
 
 
 @borrowing_kernel
@@ -574,7 +582,7 @@ def _select_stack_bed(bed, n_tot):
 
 
 @njit(cache=True, error_model="numpy")
-def advance_stack(U, w, bed, sch, p, gauges, t, t_end, max_steps, g_next):
+def advance_stack(U, w, bed, sch, p, gauges, t, t_end, max_steps, g_next, update, stage):
     """Advance the stacked state U in place from t towards t_end by at most max_steps steps
     of the ``sch.stages``-stage SSP Runge–Kutta method (as
     :func:`graflow.numerics.stepper.advance`, whole-step halving included), with the work
@@ -597,19 +605,20 @@ def advance_stack(U, w, bed, sch, p, gauges, t, t_end, max_steps, g_next):
             _record_sample(gauges, g_next, 0.0)
             g_next += 1
     while t < t_end and steps < max_steps:
-        a = _stage(U, w, bed, sch, p, wb, var_idx, n_var)
-        dt = t_end - t
-        if a > 0.0:
-            dt = min(dt, sch.courant * bed.dx / a)
-            if t + dt > t_end - 1e-12 * dt:
-                dt = t_end - t
-        code, dt, out = _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var)
         halvings = 0
-        while code == NEGATIVE_THICKNESS and halvings < sch.max_step_halvings:
-            halvings += 1  # a later stage went negative: the whole step over Δt/2
+        dt = t_end - t
+        while True:  # the step; then over Δt/2 while a later stage goes negative
+            a = stage(U, w, bed, sch, p, wb, var_idx, n_var)
+            if halvings == 0 and a > 0.0:
+                dt = min(dt, sch.courant * bed.dx / a)
+                if t + dt > t_end - 1e-12 * dt:
+                    dt = t_end - t
+            code, dt, out = _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var,
+                                    update, stage)
+            if code != NEGATIVE_THICKNESS or halvings >= sch.max_step_halvings:
+                break
+            halvings += 1
             dt *= 0.5
-            a = _stage(U, w, bed, sch, p, wb, var_idx, n_var)
-            code, dt, out = _stages(U, w, bed, sch, p, t, t_end, a, dt, wb, var_idx, n_var)
         if code != OK:
             break
         src = w.U1 if out == 1 else w.U2
@@ -668,3 +677,63 @@ def work_arrays(n_tot: int):
                 UL=np.zeros((ROWS, n_tot)), UR=np.zeros((ROWS, n_tot)),
                 H=np.zeros((ROWS, n_tot)), R=np.zeros(n_tot), speed=np.zeros(n_tot),
                 sc=np.zeros((N_FX, n_tot)), kf=np.zeros((N_KF, n_tot)), e=np.zeros(ROWS))
+
+
+# --- the time loop and its first-class kernels ---------------------------------------------
+# advance_stack takes update_stack and _stage as first-class functions (numba FunctionType
+# arguments) rather than calling them as globals: numba links the code of every global it
+# calls into the caller's library and optimises and emits it there again, so the time loop
+# would compile the whole cell update and the face fluxes a second time. Called through
+# their addresses (numba's own calling convention), each kernel is compiled once, by itself,
+# and the time loop needs only their signatures to compile, so that the three can compile
+# at the same time in separate processes (graflow.compile_ahead). The call itself costs one
+# indirect call per stage.
+
+def update_signature(U, records):
+    """numba signature of :func:`update_stack` as :func:`advance_stack` calls it for the
+    state ``U`` and ``records`` = (work, bed, scheme, closures, gauges): state, stage input,
+    weights, Δt, output buffer and the records; returns the failure code (int64)."""
+    from numba import float64, int64, typeof
+
+    w, bed, sch, p, _gauges = records
+    arr = typeof(U)
+    return int64(arr, arr, float64, float64, float64, typeof(w.U1), typeof(w), typeof(bed),
+                 typeof(sch), typeof(p))
+
+
+def stage_signature(U, records):
+    """numba signature of :func:`_stage` as :func:`advance_stack` calls it: the bed
+    coefficients are None on a :class:`graflow.numerics.records.PlainStackBed`
+    (:func:`_stack_bed`); returns the largest face speed (float64)."""
+    from numba import float64, int64, typeof
+
+    w, bed, sch, p, _gauges = records
+    if isinstance(bed, PlainStackBed):
+        wb, var_idx = typeof(None), typeof(None)
+    else:
+        wb, var_idx = typeof(np.empty((2, 2))), typeof(np.empty(2, dtype=np.int64))
+    return float64(typeof(U), typeof(w), typeof(bed), typeof(sch), typeof(p), wb, var_idx,
+                   int64)
+
+
+def time_loop_signature(U, records) -> tuple:
+    """Argument types of :func:`advance_stack` for ``U`` and ``records``: the records, t,
+    t_end, max_steps, g_next and the two kernels as first-class functions."""
+    from numba import float64, int64, typeof, types
+
+    return (typeof(U), *(typeof(r) for r in records), float64, float64, int64, int64,
+            types.FunctionType(update_signature(U, records)),
+            types.FunctionType(stage_signature(U, records)))
+
+
+def time_loop(U, records):
+    """:func:`advance_stack` compiled (or loaded from the cache) for ``U`` and ``records``:
+    a callable of (U, *records, t, t_end, max_steps, g_next, update_stack, _stage). Without
+    the JIT (NUMBA_DISABLE_JIT=1) the Python function itself."""
+    from numba import config
+
+    if config.DISABLE_JIT:
+        return advance_stack
+    sig = time_loop_signature(U, records)
+    advance_stack.compile(sig)
+    return advance_stack.overloads[sig].entry_point

@@ -215,8 +215,11 @@ def test_kernels_follow_the_scene_path():
     from graflow.numerics import mixture_stepper, stepper
 
     assert kernel_cache.kernels(load_scene(SCENES / "dam_break_wet.yaml")) == (stepper.advance,)
+    # the two-phase time loop calls the cell update and the face fluxes as first-class
+    # functions, each with its own cache entry (mixture_stepper.time_loop)
     assert kernel_cache.kernels(load_scene(SCENES / "saturated_column_dense.yaml")) == (
-        mixture_stepper.advance_stack, mixture_stepper.diagnostics)
+        mixture_stepper.advance_stack, mixture_stepper.update_stack, mixture_stepper._stage,
+        mixture_stepper.diagnostics)
 
 
 def test_unknowable_is_not_cold():
@@ -247,6 +250,26 @@ def test_cache_check_against_numba_itself(tmp_path):
     warm = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)  # this process's cache location
     assert json.loads(warm.stdout) == [0, True, False]
+
+
+def test_two_phase_cache_check_follows_each_kernel_entry():
+    """A two-phase run loads four entries of its own (the time loop, the two kernels it
+    takes as first-class functions, the diagnostics); once a run has called them, the check
+    finds each; the diagnostics were called with the types the compile-ahead helper
+    compiles them for (graflow.two_phase.diagnostics_types)."""
+    from graflow.numerics import mixture_stepper as ms
+    from graflow.two_phase import TwoPhaseStepper, diagnostics_types
+
+    scene = load_scene(SCENES / "saturated_column_dense.yaml")
+    path = TwoPhaseStepper(scene)
+    path.compiled_ahead = "not here"  # compiled in this process, whatever the cache holds
+    t, steps, code = path.advance(0.0, 1.0, 2)
+    assert (steps, code) == (2, ms.OK)
+    path.result([0.0, t], [path.state(), path.state()], steps, 0.0, None)  # diagnostics
+    assert kernel_cache.will_compile([scene]) is False
+    assert diagnostics_types(path.grid, path.p) in ms.diagnostics.signatures
+    for kernel in (ms.update_stack, ms._stage):
+        assert kernel_cache.is_cached(kernel, kernel_cache._leading(path, kernel)) is True
 
 
 def test_variables_table_shows_brackets(monkeypatch):

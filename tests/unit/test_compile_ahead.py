@@ -1,6 +1,6 @@
 """graflow.compile_ahead: a first two-phase run compiles update_stack in a helper process
-while it compiles the coupled μ(Iv) solve and the face fluxes itself (issue 17, item 3),
-and gets the same numbers.
+and then the diagnostics of the outputs, while it compiles the coupled μ(Iv) solve, the face
+fluxes and the time loop itself (issue 17, item 3), and gets the same numbers.
 
 Each check runs in a fresh process with an empty numba cache (a warm cache has nothing to
 compile ahead). Process A compiles ahead and then steps; process B goes through every way of
@@ -52,6 +52,8 @@ st.compiled_ahead = "done"
 t, steps, code = st.advance(0.0, 10.0, 30)
 report["steps"], report["code"] = steps, code
 report["update_stack_loaded"] = len(ms.update_stack.stats.cache_hits)
+st.result([0.0, t], [st.state(), st.state()], steps, 0.0, None)  # the outputs' diagnostics
+report["diagnostics_loaded"] = len(ms.diagnostics.stats.cache_hits)
 report["again"] = ca.compile_two_phase_ahead(st)
 report["state"] = hashlib.sha256(st.U.tobytes()).hexdigest()
 print(json.dumps(report))
@@ -78,6 +80,7 @@ def test_compiling_ahead_gives_the_serial_compile_s_numbers(tmp_path, serial):
     # A: the helper compiled update_stack, and the time loop loaded it from the cache
     assert ahead["first"] == "parallel", ahead
     assert ahead["update_stack_loaded"] == 1, ahead
+    assert ahead["diagnostics_loaded"] == 1, ahead  # the helper compiled them too
     # this process compiled the coupled μ(Iv) solve once, for the types the batch calls it
     # with: the helper waited for it and loaded it from the cache (a signature in
     # compile_ahead.parent_compiles that differed from the batch's call would have left the
@@ -88,7 +91,7 @@ def test_compiling_ahead_gives_the_serial_compile_s_numbers(tmp_path, serial):
     # update_stack itself (no cache entry to load)
     assert serial["one_core"] == "one core", serial
     assert serial["failing_helper"].startswith("serial: the helper failed (exit 3"), serial
-    assert serial["update_stack_loaded"] == 0, serial
+    assert serial["update_stack_loaded"] == serial["diagnostics_loaded"] == 0, serial
     # both stepped alike, to the same state bit for bit
     assert ahead["steps"] == serial["steps"] == 30 and ahead["code"] == serial["code"] == 0
     assert ahead["state"] == serial["state"]
@@ -125,3 +128,25 @@ def test_a_campaign_starts_the_two_phase_helper_only_behind_runs_of_one_medium(m
     for scenes in ([wet, dry], [dry, dry], [dry], []):
         assert engine._start_two_phase_early(scenes) is None
     assert len(calls) == 1
+
+
+LOOP_ALONE = """
+import json, sys
+from graflow.numerics import mixture_stepper as ms
+from graflow.schemas.loading import load_scene
+from graflow.two_phase import TwoPhaseStepper
+st = TwoPhaseStepper(load_scene(sys.argv[1]))
+ms.time_loop(st.U, st.records)
+print(json.dumps([len(k.signatures) for k in (ms.advance_stack, ms.update_stack, ms._stage)]))
+"""
+
+
+def test_the_time_loop_compiles_without_the_kernels_it_calls(tmp_path):
+    # advance_stack takes update_stack and _stage as first-class functions: it compiles from
+    # their signatures alone, which is what lets the helper compile update_stack meanwhile
+    # (a call of the global update_stack would compile it, and link its code in again)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    proc = subprocess.run([sys.executable, "-c", LOOP_ALONE, str(SCENE)], env=env,
+                          cwd=tmp_path, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert json.loads(proc.stdout.strip().splitlines()[-1]) == [1, 0, 0]
