@@ -637,15 +637,14 @@ def _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd):
     at most max_step_halvings times, while it goes negative (a Courant number above 1/2 can
     empty a cell beyond what it holds: positivity needs Cr <= 1/2 per Euler stage); returns
     ``(code, dt)``."""
-    code = update(s.h, s.q, s.h, s.q, 0.0, 1.0, dt, w.h1, w.q1, w, geo, fr, sch, drain, Hd,
-                  Hqd)
     halvings = 0
-    while code == NEGATIVE_THICKNESS and halvings < sch.max_step_halvings:
-        halvings += 1
-        dt *= 0.5
+    while True:  # one call site of update (each passes every record: compile time)
         code = update(s.h, s.q, s.h, s.q, 0.0, 1.0, dt, w.h1, w.q1, w, geo, fr, sch, drain,
                       Hd, Hqd)
-    return code, dt
+        if code != NEGATIVE_THICKNESS or halvings >= sch.max_step_halvings:
+            return code, dt
+        halvings += 1
+        dt *= 0.5
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -663,10 +662,12 @@ def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drai
     if code != OK or stages == 1:
         bad[BAD_BUFFER] = 1
         return code, dt, 1
-    a2 = _fluxes_of(w.h1, w.q1, w, geo, sch, wb, var_idx, n_var, shore)
     retries = 0
-    while (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
-           and retries < 8):
+    while True:
+        a2 = _fluxes_of(w.h1, w.q1, w, geo, sch, wb, var_idx, n_var, shore)
+        if not (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
+                and retries < 8):
+            break
         retries += 1
         # the second stage is faster than the first allowed for: positivity (Cr <= 1/2
         # per Euler stage) would be lost; redo the step with the second stage's speed
@@ -677,20 +678,24 @@ def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drai
         if code != OK:
             bad[BAD_BUFFER] = 1
             return code, dt, 1
-        a2 = _fluxes_of(w.h1, w.q1, w, geo, sch, wb, var_idx, n_var, shore)
-    b0, b1 = (0.5, 0.5) if stages == 2 else (0.75, 0.25)
-    code = update(w.h1, w.q1, h, q, b0, b1, dt, w.h2, w.q2, w, geo, fr, sch, drain, Hd, Hqd)
-    if code != OK or stages == 2:
-        bad[BAD_BUFFER] = 2
-        return code, dt, 2
-    _fluxes_of(w.h2, w.q2, w, geo, sch, wb, var_idx, n_var, shore)
-    code = update(w.h2, w.q2, h, q, 1.0 / 3.0, 2.0 / 3.0, dt, w.h1, w.q1, w, geo, fr, sch,
-                  drain, Hd, Hqd)
-    bad[BAD_BUFFER] = 1
-    return code, dt, 1
+    # the later stages: (h2, q2) from (h1, q1) (SSP-RK2: ½, ½; SSP-RK3: ¾, ¼), then, for
+    # SSP-RK3, (h1, q1) from (h2, q2) (⅓, ⅔) after the fluxes of (h2, q2); one call site of
+    # update for both
+    hs, qs, hd, qd, out = w.h1, w.q1, w.h2, w.q2, 2
+    for k in range(2, stages + 1):
+        if k == 3:
+            _fluxes_of(w.h2, w.q2, w, geo, sch, wb, var_idx, n_var, shore)
+            hs, qs, hd, qd, out = w.h2, w.q2, w.h1, w.q1, 1
+        b0, b1 = ((0.5, 0.5) if stages == 2
+                  else ((0.75, 0.25) if k == 2 else (1.0 / 3.0, 2.0 / 3.0)))
+        code = update(hs, qs, h, q, b0, b1, dt, hd, qd, w, geo, fr, sch, drain, Hd, Hqd)
+        if code != OK:
+            break
+    bad[BAD_BUFFER] = out
+    return code, dt, out
 
 
-@borrowing_kernel
+@njit(cache=True, inline="always", error_model="numpy")
 def _gauges_at_start(s, geo, sch, gauges, t, g_next):
     """Sample the stations at ``t`` into (h0, u0) and record every sampling time ≤ t not
     yet recorded; returns the next sampling index."""
@@ -705,7 +710,7 @@ def _gauges_at_start(s, geo, sch, gauges, t, g_next):
     return g_next
 
 
-@borrowing_kernel
+@njit(cache=True, inline="always", error_model="numpy")
 def _gauges_after_step(s, geo, sch, gauges, t, t_new, g_next):
     """After a step from t to t_new: record every sampling time in (t, t_new] by linear
     interpolation in time between the samples before (h0, u0) and after (h1, u1) the step,
@@ -763,21 +768,20 @@ def advance(s, w, geo, fr, sch, gauges, t, t_end, max_steps, g_next):
     if gauges.times.shape[0] > 0:
         g_next = _gauges_at_start(s, geo, sch, gauges, t, g_next)
     while t < t_end and steps < max_steps:
-        a = _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore)
-        dt = t_end - t
-        if a > 0.0:
-            dt = min(dt, sch.courant * dx / a)
-            if t + dt > t_end - 1e-12 * dt:
-                dt = t_end - t
         halvings = 0
-        while True:  # one call site of _stages, which is inlined (compile time)
+        dt = t_end - t
+        while True:  # one call site of _stages, which is inlined, and of _fluxes_of
+            a = _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore)
+            if halvings == 0 and a > 0.0:
+                dt = min(dt, sch.courant * dx / a)
+                if t + dt > t_end - 1e-12 * dt:
+                    dt = t_end - t
             code, dt, out = _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var,
                                     shore, drain, Hd, Hqd)
             if code != NEGATIVE_THICKNESS or halvings >= sch.max_step_halvings:
                 break
             halvings += 1  # a later stage went negative: the whole step over Δt/2
             dt *= 0.5
-            a = _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore)
         if code != OK:
             break
         if out == 1:
