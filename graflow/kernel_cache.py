@@ -22,14 +22,13 @@ from collections.abc import Iterable
 from graflow.compile_ahead import is_cached
 from graflow.compile_ahead import leading_types as stepper_leading_types
 
-#: the notice, for whoever shows it: the wall time of a cold first run on the 2-core
-#: development machine (AMD EPYC, 2026-12-24; workflows/first_run.py,
-#: workflows/results/first_run_records.json: pure fluid 6.1-7.1 s, pure grains 6.8-7.4 s;
-#: the saturated column 15.7-16.4 s compiling on two cores with a first version of the even
-#: split (docs/contributing.md), and the split as kept 0.58-0.68 of the time before it in
-#: first_run_balanced*.json, when the machine ran slower; a machine's single-core speed
-#: scales it; under 80 characters, a console line)
-MESSAGE = "compiling kernels (first run only: about 7 s, 15 s with two phases)"
+#: the notice, for whoever shows it: the compile part of a cold first run on the 2-core
+#: development machine (AMD EPYC, 2026-12-25; workflows/first_run.py,
+#: workflows/results/first_run_first_class.json: the cold run's wall time less the warm
+#: run's, pure fluid 6.3-7.6 s, pure grains 6.8-7.7 s, the saturated column 17.0-18.7 s
+#: compiling on two cores; a machine's single-core speed scales it; under 80 characters, a
+#: console line)
+MESSAGE = "compiling kernels (first run only: about 7 s, 18 s with two phases)"
 
 
 def kernels(scene) -> tuple:
