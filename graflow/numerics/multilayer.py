@@ -327,7 +327,7 @@ def _clear_outside(H, HR, speed, fx, present, zeroed, fa, fb):
             H[2 * p + 1, :] = 0.0
 
 
-@borrowing_kernel
+@njit(cache=True, inline="always", error_model="numpy")
 def _inner_faces(UL, UR, gc_e, h_min, H, HR, speed, present, fx, weighted, fa, fb):
     """The central-upwind fluxes of the faces [fa, fb) (Eqs. 72–78): one pair of one-sided
     speeds a± per face from every present pair's velocity and the shared sound speed (with
