@@ -165,6 +165,7 @@ class TwoPhaseStepper:
             self.compiled_ahead = compile_two_phase_ahead(self)
         if self._time_loop is None:
             self._time_loop = ms.time_loop(self.U, self.records)
+            ms.bind_kernels(self.U, self.records)  # after the helper: loads its entry
         gauges = self.gauges
         t, k, code, gauges.next = self._time_loop(self.U, *self.records, t, t_end, max_steps,
                                                   gauges.next, ms.update_stack, ms._stage)

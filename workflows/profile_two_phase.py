@@ -66,6 +66,7 @@ def child(case: str, cells: int, seconds: float) -> None:
     path = TwoPhaseStepper(scene)
 
     loop = ms.time_loop(path.U, path.records)
+    ms.bind_kernels(path.U, path.records)
 
     def advance(steps):
         return loop(path.U, *path.records, 0.0, 1e9, steps, 0, ms.update_stack, ms._stage)

@@ -729,7 +729,8 @@ def time_loop_signature(U, records) -> tuple:
 def time_loop(U, records):
     """:func:`advance_stack` compiled (or loaded from the cache) for ``U`` and ``records``:
     a callable of (U, *records, t, t_end, max_steps, g_next, update_stack, _stage). Without
-    the JIT (NUMBA_DISABLE_JIT=1) the Python function itself."""
+    the JIT (NUMBA_DISABLE_JIT=1) the Python function itself. The kernels it calls are not
+    compiled here (:func:`bind_kernels`)."""
     from numba import config
 
     if config.DISABLE_JIT:
@@ -737,3 +738,16 @@ def time_loop(U, records):
     sig = time_loop_signature(U, records)
     advance_stack.compile(sig)
     return advance_stack.overloads[sig].entry_point
+
+
+def bind_kernels(U, records) -> None:
+    """Compile, or load from the cache, :func:`update_stack` and :func:`_stage` for their
+    signatures (:func:`update_signature`, :func:`stage_signature`), before the time loop's
+    first call: that call looks them up by their argument types, and numba before 0.61
+    compiled them then for those alone, a cache key other than the signature's (so every
+    run compiled ``update_stack`` again). Without the JIT nothing to do."""
+    from numba import config
+
+    if not config.DISABLE_JIT:
+        update_stack.compile(update_signature(U, records))
+        _stage.compile(stage_signature(U, records))

@@ -36,7 +36,7 @@ if sys.argv[2] == "early":
     report["started"] = ca.start_early(st)
     report["again_started"] = ca.start_early(TwoPhaseStepper(st.scene))
     report["first"] = ca.compile_two_phase_ahead(st)
-elif sys.argv[2] == "ahead":
+elif sys.argv[2] in ("ahead", "warm"):
     report["first"] = ca.compile_two_phase_ahead(st)
 if sys.argv[2] in ("ahead", "early"):
     report["helper"] = ca.LAST_HELPER_REPORT
@@ -52,6 +52,7 @@ st.compiled_ahead = "done"
 t, steps, code = st.advance(0.0, 10.0, 30)
 report["steps"], report["code"] = steps, code
 report["update_stack_loaded"] = len(ms.update_stack.stats.cache_hits)
+report["update_stack_compiled"] = len(ms.update_stack.stats.cache_misses)
 st.result([0.0, t], [st.state(), st.state()], steps, 0.0, None)  # the outputs' diagnostics
 report["diagnostics_loaded"] = len(ms.diagnostics.stats.cache_hits)
 report["again"] = ca.compile_two_phase_ahead(st)
@@ -66,8 +67,8 @@ def serial(tmp_path_factory):
     return _probe("serial", tmp_path_factory.mktemp("serial"))
 
 
-def _probe(mode: str, tmp_path: Path) -> dict:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / f"cache-{mode}"))
+def _probe(mode: str, tmp_path: Path, cache: str | None = None) -> dict:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / f"cache-{cache or mode}"))
     env.pop("GRAFLOW_COMPILE_AHEAD", None)
     proc = subprocess.run([sys.executable, "-c", PROBE, str(SCENE), mode], env=env,
                           cwd=tmp_path, capture_output=True, text=True, timeout=900)
@@ -97,6 +98,13 @@ def test_compiling_ahead_gives_the_serial_compile_s_numbers(tmp_path, serial):
     assert ahead["state"] == serial["state"]
     # once compiled, nothing is compiled ahead again
     assert ahead["again"] == serial["again"] == "cached"
+    # a later run loads every entry: the time loop's first call finds update_stack bound
+    # for its signature (mixture_stepper.bind_kernels; numba before 0.61 compiled it again
+    # there, under another cache key) and compiles nothing
+    warm = _probe("warm", tmp_path, cache="ahead")
+    assert warm["first"] == "cached", warm
+    assert (warm["update_stack_loaded"], warm["update_stack_compiled"]) == (1, 0), warm
+    assert warm["state"] == serial["state"]
 
 
 def test_a_helper_started_early_serves_its_run(tmp_path, serial):
