@@ -118,7 +118,9 @@ def reconstruct_stack(U, theta, UL, UR, u, zeroed, c0, c1, wb, var_idx, n_var, g
             continue
         if c1 > c0:  # views of the cells c0 − 1 … c1: their inner cells are c0 … c1 − 1
             a, b = c0 - 1, c1 + 1
-            if films:
+            # the mixture's two pairs share the weight of h^m: the fluid pair reuses the
+            # grain pair's (film_w is only read below, over the same cells)
+            if films and not (p == MIX_F and mask & (1 << MIX_S)):
                 film_weights(U, p, h_min, film_w, a, b)
             balanced = False
             if wb is not None:  # None: a plain bed (pruned at compile time)
