@@ -70,7 +70,7 @@ ALLOCATING_KERNELS = ("graflow.numerics.stepper.advance",
 # --- one cache stamp for all kernel sources --------------------------------------------------
 # numba keys a cached kernel by its own source file only. A kernel inlines, or links into its
 # cached code, functions and constants of other modules (the stepper inlines
-# physics.elementary.inverse_cube_root, advance_stack links every source step), and when one of
+# physics.elementary.inverse_cube_root, update_stack links every source step), and when one of
 # those changes numba loads the stale code without a word: an edited friction law would run
 # as the old one. So every kernel of graflow.numerics and graflow.physics carries the digest
 # of all their sources (and of this module, whose options they are compiled with) in its
