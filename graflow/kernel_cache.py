@@ -31,37 +31,28 @@ from graflow.compile_ahead import leading_types as stepper_leading_types
 MESSAGE = "compiling kernels (first run only: about 7 s, 18 s with two phases)"
 
 
-def kernels(scene) -> tuple:
-    """The jitted kernels a run of ``scene`` calls from Python (for two phases, the time
-    loop's first-class kernels too: each has its own cache entry,
-    graflow.numerics.mixture_stepper.time_loop)."""
-    from graflow.solver import needs_two_phase
+def entries(path) -> list[tuple]:
+    """``(kernel, leading argument types)`` of each cache entry a run of the path object
+    ``path`` loads: the time loop for its records; for two phases also the kernels it takes
+    as first-class functions, each for its whole signature
+    (graflow.numerics.mixture_stepper.time_loop), and the diagnostics for any types (None)."""
+    if hasattr(path, "U"):  # graflow.two_phase.TwoPhaseStepper
+        from graflow.numerics import mixture_stepper as ms
 
-    if needs_two_phase(scene):
-        from graflow.numerics import mixture_stepper
-
-        return (mixture_stepper.advance_stack, mixture_stepper.update_stack,
-                mixture_stepper._stage, mixture_stepper.diagnostics)
+        return [(ms.advance_stack, stepper_leading_types(path)),
+                (ms.update_stack, tuple(ms.update_signature(path.U, path.records).args)),
+                (ms._stage, tuple(ms.stage_signature(path.U, path.records).args)),
+                (ms.diagnostics, None)]
     from graflow.numerics import stepper
 
-    return (stepper.advance,)
+    return [(stepper.advance, stepper_leading_types(path))]
 
 
-def _leading(path, kernel) -> tuple | None:
-    """The argument types whose cache entry of ``kernel`` a run of the path object ``path``
-    loads (the time loop: its records; a first-class kernel: its whole signature;
-    diagnostics: any)."""
-    if kernel.py_func.__name__ == "update_stack":
-        from graflow.numerics import mixture_stepper as ms
+def kernels(scene) -> tuple:
+    """The jitted kernels a run of ``scene`` calls from Python (:func:`entries`)."""
+    from graflow.solver import stepper_for
 
-        return tuple(ms.update_signature(path.U, path.records).args)
-    if kernel.py_func.__name__ == "_stage":
-        from graflow.numerics import mixture_stepper as ms
-
-        return tuple(ms.stage_signature(path.U, path.records).args)
-    if kernel.py_func.__name__ == "diagnostics":
-        return None
-    return stepper_leading_types(path)
+    return tuple(kernel for kernel, _ in entries(stepper_for(scene)[0]))
 
 
 def leading_types(scene) -> tuple:
@@ -81,8 +72,7 @@ def will_compile(scenes: Iterable) -> bool:
         try:
             from graflow.solver import stepper_for
 
-            path = stepper_for(scene)[0]
-            needed = [(kernel, _leading(path, kernel)) for kernel in kernels(scene)]
+            needed = entries(stepper_for(scene)[0])
         except Exception:  # noqa: BLE001 - not a scene the solver knows: no notice
             continue
         for kernel, first in needed:

@@ -268,8 +268,8 @@ def test_two_phase_cache_check_follows_each_kernel_entry():
     path.result([0.0, t], [path.state(), path.state()], steps, 0.0, None)  # diagnostics
     assert kernel_cache.will_compile([scene]) is False
     assert diagnostics_types(path.grid, path.p) in ms.diagnostics.signatures
-    for kernel in (ms.update_stack, ms._stage):
-        assert kernel_cache.is_cached(kernel, kernel_cache._leading(path, kernel)) is True
+    for kernel, leading in kernel_cache.entries(path):
+        assert kernel_cache.is_cached(kernel, leading) is True
 
 
 def test_variables_table_shows_brackets(monkeypatch):
