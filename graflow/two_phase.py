@@ -120,7 +120,7 @@ class TwoPhaseStepper:
     def __init__(self, scene):
 
         self.scene, self.num = scene, scene.numerics
-        self.compiled_ahead = None  # what compile_two_phase_ahead did, at the first advance
+        self.compiled_ahead = None  # what compile_two_phase_ahead did (prepare)
         self._time_loop = None  # advance_stack for these records (mixture_stepper.time_loop)
         self.grid = grid = Grid1D.from_scene(scene)
         self.p = parameters(scene)
@@ -161,8 +161,7 @@ class TwoPhaseStepper:
             self.compiled_ahead = compile_two_phase_ahead(self)
 
     def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
-        if self.compiled_ahead is None:  # a first run compiles on two cores
-            self.compiled_ahead = compile_two_phase_ahead(self)
+        self.prepare()  # done by controller.drive; a path stepped directly does it here
         if self._time_loop is None:
             self._time_loop = ms.time_loop(self.U, self.records)
             ms.bind_kernels(self.U, self.records)  # after the helper: loads its entry
