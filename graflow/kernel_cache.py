@@ -55,14 +55,6 @@ def kernels(scene) -> tuple:
     return tuple(kernel for kernel, _ in entries(stepper_for(scene)[0]))
 
 
-def leading_types(scene) -> tuple:
-    """The numba types of the records a run of ``scene`` passes first to its time loop
-    (:func:`graflow.compile_ahead.leading_types` of its path object)."""
-    from graflow.solver import stepper_for
-
-    return stepper_leading_types(stepper_for(scene)[0])
-
-
 def will_compile(scenes: Iterable) -> bool:
     """True when some kernel the runs of ``scenes`` need is known not to be cached for
     their records (a scene whose path cannot be told counts as cached: the notice never
