@@ -144,16 +144,16 @@ def mass_transfer(e, s_rate, dt, phi_g, phi_max):
 
 
 @borrowing_kernel
-def move_to_fraction(e, phi1, phi_g):
+def move_to_fraction(e, phi0, phi1, phi_g):
     """Bring the mixture of cell state ``e`` to φ^s = ``phi1`` by the transfers of Eqs. 75, 78,
     in the paper's order: towards a looser mixture (dilation, S > 0) fluid of an upper fluid
     layer returns into it first (M^f < 0), then grains leave it upwards into the grain layer
     (M^s > 0); towards a denser one (compaction, S < 0) grains of an upper grain layer return
     first (M^s < 0), then fluid is expelled upwards (M^f > 0). Each amount is limited by what
     its source holds; momentum moves at the velocity of the layer the mass leaves; both phases
-    are conserved exactly. Needs 0 < ``phi1`` < 1 and a mixture holding both phases."""
+    are conserved exactly. Needs 0 < ``phi1`` < 1 and a mixture holding both phases;
+    ``phi0`` is its φ^s now, h^s/(h^s + h^w) as the caller has it (one division fewer)."""
     hs, hw = e[HS], e[HW]
-    phi0 = hs / (hs + hw)
     if phi1 < phi0:
         if e[HF] > 0.0:
             need = hs * (1.0 - phi1) / phi1 - hw
@@ -305,7 +305,7 @@ def cap_packing(e, p):
     φ_max however the fluxes of its two phases left it (closest packing)."""
     hs, hw = e[HS], e[HW]
     if hw > 0.0 and hs + hw > p.h_min and hs > p.phi_max * (hs + hw):
-        move_to_fraction(e, p.phi_max, p.phi_g)
+        move_to_fraction(e, hs / (hs + hw), p.phi_max, p.phi_g)
 
 
 @borrowing_kernel
@@ -332,7 +332,7 @@ def dilatancy_relaxation(e, dt, gc, kappa, u_wall, p):
             * relaxation_slope(tp, phi0, phi_star, p.k3))
     phi1 = min(relaxed_volume_fraction(phi0, phi_star, rate, dt), p.phi_max)
     if phi1 != phi0:
-        move_to_fraction(e, phi1, p.phi_g)
+        move_to_fraction(e, phi0, phi1, p.phi_g)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -444,8 +444,8 @@ def _grain_layer_slip(e, dt, gc, kappa, ug, us_lower, v, uw, share, u_wall, p):
     u_in = (hs * us_lower + c * uw + impulse * mg) / m_tot
     us = u_in
     if load > 0.0:
-        mode, us, u_rel, load_m, c_v, x0, a_dt = _basal_mode(e, dt, gc, p_b, u_in, load,
-                                                             load_m, m_tot, u_wall, p)
+        mode, us, u_rel, load_m, c_v, x0, a_dt, _ = _basal_mode(e, dt, gc, p_b, u_in, load,
+                                                                load_m, m_tot, u_wall, p)
         us = _scalar_basal(e, dt, mode, us, u_rel, load_m, c_v, x0, a_dt, u_wall, p)
     return ug - impulse, us, False
 
@@ -519,34 +519,43 @@ def _needs_coupled_solve(e, gc, p_b, load, u_rel, p):
     """Whether the pore-pressure feedback changes the contact pressure by more than 1e-6 of
     the load between rest and the current speed (Eq. 80 and the dilatancy angle: |p_c(w) −
     p_c(0)| ≤ E |tanψ|, E = e1 w, |tanψ| ≤ |A| + K3 K2 q w/p_c), so that the friction must
-    take it at the new speed; returns ``(coupled, x0)`` with x0 the load [Pa]."""
-    phi, e1, q, _ = feedback_coefficients(e[HG], e[HS], e[HW], p)
+    take it at the new speed; returns ``(coupled, x0, feedback)`` with x0 the load [Pa] and
+    ``feedback`` the cell's :func:`feedback_coefficients` (kept for the coupled solve: five
+    divisions, not computed twice)."""
+    feedback = feedback_coefficients(e[HG], e[HS], e[HW], p)
+    phi, e1, q, _ = feedback
     w = abs(u_rel)
     x0 = buoyant_weight(e, gc, p) + p.rho_s * load - p_b
     a_dil = p.k3 * (phi - p.phi_c)
     bound = e1 * w * (abs(a_dil) + p.k3 * p.k2 * q * w / max(x0, 1e-300))
-    return bound > 1e-6 * x0, x0
+    return bound > 1e-6 * x0, x0, feedback
+
+
+# what _basal_mode gives for the feedback coefficients where the friction is not coupled
+NO_FEEDBACK = (0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _basal_mode(e, dt, gc, p_b, u_star, load, load_m, m_tot, u_wall, p):
     """What the basal friction of the mixture grains (velocity ``u_star`` with the drag-coupled
-    fluid, mass ``m_tot``, ``load`` > 0) needs: ``(mode, us, u_rel, load_m, c_v, x0, a_dt)``
-    as :func:`friction_before_basal` returns them (Coulomb without dilatancy: solved here)."""
+    fluid, mass ``m_tot``, ``load`` > 0) needs: ``(mode, us, u_rel, load_m, c_v, x0, a_dt,
+    feedback)`` as :func:`friction_before_basal` returns them (Coulomb without dilatancy:
+    solved here); ``feedback``: the :func:`feedback_coefficients` of mode :data:`COUPLED`,
+    :data:`NO_FEEDBACK` in the others."""
     if dilatancy_active(e, p):
-        coupled, x0 = _needs_coupled_solve(e, gc, p_b, load, u_star - u_wall, p)
+        coupled, x0, feedback = _needs_coupled_solve(e, gc, p_b, load, u_star - u_wall, p)
         if coupled:
             return (COUPLED, u_star, u_star - u_wall, 0.0, 0.0, x0,
-                    dt * p.inv_rho_s / m_tot)
+                    dt * p.inv_rho_s / m_tot, feedback)
     if int(p.mix_law) == COULOMB:
         return (SOLVED, coulomb_velocity(u_star - u_wall, dt, load_m, p.mix_tan_delta)
-                + u_wall, 0.0, 0.0, 0.0, 0.0, 0.0)
+                + u_wall, 0.0, 0.0, 0.0, 0.0, 0.0, NO_FEEDBACK)
     # Iv = η γ̇ / p with γ̇ = 3|ū^s|/h_γ (Eq. 85 on the shear thickness, as the dilatancy)
     # and p the whole normal stress the grain contacts carry (ρ^s · load, the p_c of the
     # dilatancy), so that μ p stays finite as p → 0
     h_sh = shear_thickness(e[HS] + e[HW], e[HG], p.diameter)
     c_v = 3.0 * p.eta / (h_sh * p.rho_s * load)
-    return FIXED_LOAD, u_star, u_star - u_wall, load_m, c_v, 0.0, 0.0
+    return FIXED_LOAD, u_star, u_star - u_wall, load_m, c_v, 0.0, 0.0, NO_FEEDBACK
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -567,8 +576,10 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
     """:func:`layer_friction` up to the mixture grains' basal friction: the interfaces, the
     Manning friction of the mixture fluid, the drag share and, where it is closed here, the
     basal friction itself. Returns ``(ug, uf, us, uw, share, locked, mode, u_rel, load_m,
-    c_v, x0, a_dt, us_lower)``, ``us_lower`` the mixture grains' own velocity where the grain
-    layer is ``locked`` to them (the candidate of :func:`_under_saturated_interface`); ``mode`` says what is left of the basal friction of the mixture grains:
+    c_v, x0, a_dt, us_lower, feedback)``, ``us_lower`` the mixture grains' own velocity
+    where the grain layer is ``locked`` to them (the candidate of
+    :func:`_under_saturated_interface`); ``mode`` says what is left of the basal friction of
+    the mixture grains:
 
     - :data:`SOLVED`: nothing (``us`` is the velocity after it);
     - :data:`FIXED_LOAD`: the μ(Iv) friction (Eq. 86) at the fixed load, on the velocity
@@ -576,7 +587,8 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
       Iv/|ū^s| (:func:`graflow.physics.mixture.mu_iv_velocity`);
     - :data:`COUPLED`: the friction with the contact pressure at the new speed
       (:func:`graflow.physics.coupled_friction.coupled_mu_iv_speed`, w = |u_rel|, its
-      ``load`` = ``x0`` [Pa], ``a_dt``, the rest from :func:`feedback_coefficients`).
+      ``load`` = ``x0`` [Pa], ``a_dt``, the rest from :func:`feedback_coefficients`, which
+      ``feedback`` holds; :data:`NO_FEEDBACK` in the other modes).
 
     In the last two ``us`` is the velocity before the basal friction."""
     hg, hf, hs, hw = e[HG], e[HF], e[HS], e[HW]
@@ -600,13 +612,13 @@ def friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
         u_star, load, load_m, share, m_tot = _drag_coupled_velocity(e, dt, kappa, p_b, ug, us,
                                                                     uw, locked, gc, p)
         if load > 0.0:
-            mode, us, u_rel, load_m, c_v, x0, a_dt = _basal_mode(e, dt, gc, p_b, u_star,
-                                                                 load, load_m, m_tot,
-                                                                 u_wall, p)
+            mode, us, u_rel, load_m, c_v, x0, a_dt, feedback = _basal_mode(
+                e, dt, gc, p_b, u_star, load, load_m, m_tot, u_wall, p)
             return (ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt,
-                    us_lower)
+                    us_lower, feedback)
         us = u_star
-    return ug, uf, us, uw, share, locked, SOLVED, 0.0, 0.0, 0.0, 0.0, 0.0, us_lower
+    return (ug, uf, us, uw, share, locked, SOLVED, 0.0, 0.0, 0.0, 0.0, 0.0, us_lower,
+            NO_FEEDBACK)
 
 
 @borrowing_kernel
@@ -651,7 +663,7 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
 
     ``p_b`` particle basal pressure [Pa] (Eq. 80), ``k_fluid``/``k_mix`` Manning coefficients
     [m-1] of the pure fluid and of the mixture fluid (Eq. 87). Returns nothing; edits e."""
-    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt, us_lower = (
+    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt, us_lower, _ = (
         friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p))
     us = _scalar_basal(e, dt, mode, us, u_rel, load_m, c_v, x0, a_dt, u_wall, p)
     friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, us_lower, k_fluid,

@@ -31,7 +31,7 @@ from graflow.numerics.rows import (BAD_BUFFER, BAD_CELL, BAD_ROW, EMPTY, GEO_HOO
 from graflow.numerics.well_balance import N_WB, bed_coefficients
 from graflow.numerics.mixture_sources import (COULOMB, COUPLED, FIXED_LOAD, bed_pressure,
                                               buoyant_weight, cap_packing,
-                                              dilatancy_relaxation, feedback_coefficients,
+                                              dilatancy_relaxation,
                                               friction_after_basal, friction_before_basal,
                                               fill_film_pores, mass_transfer, mix_pure_layers,
                                               move_to_fraction,
@@ -127,6 +127,20 @@ def _keep_for_after_basal(kf, row, k, ug, uf, uw, share, locked, us_lower):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _keep_feedback(kf, k, u_rel, feedback, p):
+    """Store in the rows C_* of kf, for coupled entry k, what the solve takes besides what the
+    cell loop stores itself: w = |u_rel| and the cell's feedback coefficients
+    (mixture_sources.feedback_coefficients, as _needs_coupled_solve computed them)."""
+    phi, e1, q, shear = feedback
+    kf[C_W, k] = abs(u_rel)
+    kf[C_E1, k] = e1
+    kf[C_K2Q, k] = p.k2 * q
+    kf[C_Q, k] = q
+    kf[C_PHI, k] = phi
+    kf[C_SHEAR, k] = shear
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _finish_batch_entry(Uout, e, j, kf, row, k, us_rel, phi0, phi1, dt, gc_c, kappa_c, geo,
                         manning, p):
     """The end of the friction of batch entry k (cell j, its state before the basal friction
@@ -147,8 +161,8 @@ def _finish_batch_entry(Uout, e, j, kf, row, k, us_rel, phi0, phi1, dt, gc_c, ka
         phi1 = -1.0  # the solve's φ^s was that of the locked pair: relax at the new speed
     if phi1 < 0.0:
         dilatancy_relaxation(e, dt, gc_c[j], kappa_c[j], u_wall, p)
-    elif phi1 != phi0:
-        move_to_fraction(e, phi1, p.phi_g)
+    elif phi1 != phi0:  # phi0 = h^s/(h^s + h^w) of the cell as it is (the solve's)
+        move_to_fraction(e, phi0, phi1, p.phi_g)
     for r in range(ROWS):
         Uout[r, j] = e[r]
 
@@ -161,15 +175,6 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
     their dilatancy relaxation to the φ^s the solve found at the new speed (what
     dilatancy_relaxation gives, but for the curvature part of the load, which the solve takes
     at the velocities before the friction)."""
-    for k in range(count):
-        j = int(kf[C_CELL, k])
-        phi, e1, q, shear = feedback_coefficients(Uout[HG, j], Uout[HS, j], Uout[HW, j], p)
-        kf[C_W, k] = abs(kf[C_U, k])
-        kf[C_E1, k] = e1
-        kf[C_K2Q, k] = p.k2 * q
-        kf[C_Q, k] = q
-        kf[C_PHI, k] = phi
-        kf[C_SHEAR, k] = shear
     coulomb = int(p.mix_law) == COULOMB
     # Coulomb: μ = tanδ without rate terms (μ1 = μ2 = tanδ, no I0)
     mu1 = p.mix_tan_delta if coulomb else p.mix_mu1
@@ -302,7 +307,7 @@ def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, cou
                          if hm_e > 0.0 else 0.0)
     k_fluid = kf[KF_FLUID, j] if manning else 0.0
     k_mix = kf[KF_MIX, j] if manning else 0.0
-    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt, us_lower = (
+    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt, us_lower, feedback = (
         friction_before_basal(e, dt_f, gc, kappa, p_b, k_fluid, k_mix, u_wall, p))
     if mode == FIXED_LOAD:  # the μ(Iv) basal friction: solved for all such cells at once
         kf[B_CELL, batch] = j
@@ -316,6 +321,7 @@ def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, cou
         kf[C_U, coupled] = u_rel
         kf[C_X0, coupled] = x0
         kf[C_ADT, coupled] = a_dt
+        _keep_feedback(kf, coupled, u_rel, feedback, p)
         _keep_for_after_basal(kf, C_UG, coupled, ug, uf, uw, share, locked, us_lower)
         coupled += 1
     else:
