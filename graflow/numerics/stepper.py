@@ -397,6 +397,26 @@ def _select_update_law(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out
     return by_code
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _manning_cell(h, q, h0, q0, j, a0, a1, lam, dt, dt_f, Hh, Hq, gs_c, gc_c, r_e, inv_r_c,
+                  hoop, u_wall, h_min, g, n_manning, first, h_out, q_out, kf, neg_tol):
+    """One cell of :func:`_update_manning`: its stage values, the Manning step over ``dt_f``
+    with k computed into ``kf[j]`` where ``first`` (a constant of each of the two loops, which
+    LLVM folds) and read from it otherwise; 1 where the cell fails the checks, else 0."""
+    he, hn, qn = _stage_cell(h, q, h0, q0, j, j - ONE, j + ONE, a0, a1, lam, dt, Hh, Hq,
+                             gs_c, gc_c, r_e, inv_r_c, hoop, neg_tol)
+    u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
+    if first:
+        kf[j] = manning_coefficient(hn, g, n_manning, h_min)
+    # basal friction acts on the velocity relative to the bed (a moving drum wall)
+    u_b = _wall_speed(u_wall, j)
+    u = manning_velocity(u_star - u_b, dt_f, kf[j]) + u_b
+    qn = hn * u
+    h_out[j] = hn
+    q_out[j] = qn
+    return 1 if _failed(he, hn, qn, neg_tol) else 0
+
+
 @borrowing_kernel
 def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r_c, hoop,
                     u_wall, h_min, g, n_manning, h_out, q_out, kf, bad):
@@ -404,7 +424,9 @@ def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r
     branches of the other laws, indexed with unsigned integers from the occupied range's
     start (numba emits no negative-index fix-up for them, and the loop vectorises) and
     counting failures as :func:`_update_frictionless`. Manning's k is computed in the first
-    stage (a0 = 0) from the predictor thickness and kept in ``kf`` for the second."""
+    stage (a0 = 0) from the predictor thickness and kept in ``kf`` for the second: two loops,
+    one per kind of stage (:func:`_manning_cell`), so that neither carries the test of the
+    stage in its body (one loop with the test ran 1.10 times slower, docs/numerics.md)."""
     ng = NG
     n = h.shape[0] - 2 * ng
     lam = dt / dx
@@ -417,21 +439,18 @@ def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r
         _dry_manning_outside(j0, j1, kf, n_manning, g, h_min)
     start = np.uint64(j0)
     n_bad = 0
-    for i in range(j1 - j0):
-        j = start + np.uint64(i)
-        he, hn, qn = _stage_cell(h, q, h0, q0, j, j - ONE, j + ONE, a0, a1, lam, dt, Hh, Hq,
-                                 gs_c, gc_c, r_e, inv_r_c, hoop, neg_tol)
-        u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
-        if first:
-            kf[j] = manning_coefficient(hn, g, n_manning, h_min)
-        # basal friction acts on the velocity relative to the bed (a moving drum wall)
-        u_b = _wall_speed(u_wall, j)
-        u = manning_velocity(u_star - u_b, dt_f, kf[j]) + u_b
-        qn = hn * u
-        h_out[j] = hn
-        q_out[j] = qn
-        if _failed(he, hn, qn, neg_tol):
-            n_bad += 1
+    if first:
+        for i in range(j1 - j0):
+            j = start + np.uint64(i)
+            n_bad += _manning_cell(h, q, h0, q0, j, a0, a1, lam, dt, dt_f, Hh, Hq, gs_c, gc_c,
+                                   r_e, inv_r_c, hoop, u_wall, h_min, g, n_manning, True,
+                                   h_out, q_out, kf, neg_tol)
+    else:
+        for i in range(j1 - j0):
+            j = start + np.uint64(i)
+            n_bad += _manning_cell(h, q, h0, q0, j, a0, a1, lam, dt, dt_f, Hh, Hq, gs_c, gc_c,
+                                   r_e, inv_r_c, hoop, u_wall, h_min, g, n_manning, False,
+                                   h_out, q_out, kf, neg_tol)
     if n_bad == 0:
         return OK
     return _first_failure(h, Hh, r_e, inv_r_c, lam, neg_tol, h_out, q_out, bad)
