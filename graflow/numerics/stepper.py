@@ -426,7 +426,7 @@ def _update_manning(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, r_e, inv_r
     counting failures as :func:`_update_frictionless`. Manning's k is computed in the first
     stage (a0 = 0) from the predictor thickness and kept in ``kf`` for the second: two loops,
     one per kind of stage (:func:`_manning_cell`), so that neither carries the test of the
-    stage in its body (one loop with the test ran 1.10 times slower, docs/numerics.md)."""
+    stage in its body (one loop with the test ran 1.06–1.12 times slower, docs/numerics.md)."""
     ng = NG
     n = h.shape[0] - 2 * ng
     lam = dt / dx
