@@ -378,11 +378,12 @@ def feedback_coefficients(hg, hs, hw, p):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def coupled_friction_speed(e, u_rel, x0, a_dt, dt, p):
+def coupled_friction_speed(feedback, u_rel, x0, a_dt, dt, p):
     """|ū^s − u_b| after the basal friction of mode :data:`COUPLED` of one cell
-    (graflow.physics.coupled_friction.coupled_mu_iv_speed on the cell's coefficients;
-    Coulomb: μ = tanδ without rate terms; the relaxation over ``dt``)."""
-    phi, e1, q, shear = feedback_coefficients(e[HG], e[HS], e[HW], p)
+    (graflow.physics.coupled_friction.coupled_mu_iv_speed on the cell's coefficients
+    ``feedback``, :func:`feedback_coefficients` as :func:`_basal_mode` gave them; Coulomb:
+    μ = tanδ without rate terms; the relaxation over ``dt``)."""
+    phi, e1, q, shear = feedback
     coulomb = int(p.mix_law) == COULOMB
     mu1 = p.mix_tan_delta if coulomb else p.mix_mu1
     return coupled_mu_iv_speed(abs(u_rel), a_dt, x0, e1, p.k3 * (phi - p.phi_c),
@@ -444,9 +445,9 @@ def _grain_layer_slip(e, dt, gc, kappa, ug, us_lower, v, uw, share, u_wall, p):
     u_in = (hs * us_lower + c * uw + impulse * mg) / m_tot
     us = u_in
     if load > 0.0:
-        mode, us, u_rel, load_m, c_v, x0, a_dt, _ = _basal_mode(e, dt, gc, p_b, u_in, load,
-                                                                load_m, m_tot, u_wall, p)
-        us = _scalar_basal(e, dt, mode, us, u_rel, load_m, c_v, x0, a_dt, u_wall, p)
+        mode, us, u_rel, load_m, c_v, x0, a_dt, feedback = _basal_mode(
+            e, dt, gc, p_b, u_in, load, load_m, m_tot, u_wall, p)
+        us = _scalar_basal(dt, mode, us, u_rel, load_m, c_v, x0, a_dt, feedback, u_wall, p)
     return ug - impulse, us, False
 
 
@@ -559,15 +560,16 @@ def _basal_mode(e, dt, gc, p_b, u_star, load, load_m, m_tot, u_wall, p):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _scalar_basal(e, dt, mode, us, u_rel, load_m, c_v, x0, a_dt, u_wall, p):
-    """The mixture grains' velocity after the basal friction :func:`_basal_mode` set up,
-    solved for this cell alone (the same arithmetic as the batch solves)."""
+def _scalar_basal(dt, mode, us, u_rel, load_m, c_v, x0, a_dt, feedback, u_wall, p):
+    """The mixture grains' velocity after the basal friction :func:`_basal_mode` set up
+    (with its ``feedback`` coefficients), solved for this cell alone (the same arithmetic as
+    the batch solves)."""
     if mode == FIXED_LOAD:
         return mu_iv_velocity(u_rel, dt, load_m, c_v, p.mix_mu1, p.mix_mu2, p.mix_i0,
                               p.phi_c) + u_wall
     if mode == COUPLED:
-        return (math.copysign(coupled_friction_speed(e, u_rel, x0, a_dt, dt, p), u_rel)
-                + u_wall)
+        return (math.copysign(coupled_friction_speed(feedback, u_rel, x0, a_dt, dt, p),
+                              u_rel) + u_wall)
     return us
 
 
@@ -663,8 +665,8 @@ def layer_friction(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p):
 
     ``p_b`` particle basal pressure [Pa] (Eq. 80), ``k_fluid``/``k_mix`` Manning coefficients
     [m-1] of the pure fluid and of the mixture fluid (Eq. 87). Returns nothing; edits e."""
-    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt, us_lower, _ = (
+    ug, uf, us, uw, share, locked, mode, u_rel, load_m, c_v, x0, a_dt, us_lower, feedback = (
         friction_before_basal(e, dt, gc, kappa, p_b, k_fluid, k_mix, u_wall, p))
-    us = _scalar_basal(e, dt, mode, us, u_rel, load_m, c_v, x0, a_dt, u_wall, p)
+    us = _scalar_basal(dt, mode, us, u_rel, load_m, c_v, x0, a_dt, feedback, u_wall, p)
     friction_after_basal(e, dt, gc, kappa, ug, uf, us, uw, share, locked, us_lower, k_fluid,
                          u_wall, p)
