@@ -62,7 +62,9 @@ def _var(name: str, data, dims: tuple[str, ...] | None = None) -> xr.Variable:
     ``coordinates`` in its encoding, on other ``dims`` (the gauges) without."""
     spec = VARIABLES[name]
     values = np.array(data, dtype=spec.dtype)  # a copy, in the table's dtype
-    var = xr.Variable(dims or spec.dims, values, attrs=spec.cf_attrs())
+    # fastpath: values is an array already (without it xarray looks for dask arrays, and
+    # imports dask.array to do so: 0.4 s of a run, graflow.io.writer)
+    var = xr.Variable(dims or spec.dims, values, attrs=spec.cf_attrs(), fastpath=True)
     if spec.coordinates and dims is None:
         var.encoding["coordinates"] = spec.coordinates
     return var

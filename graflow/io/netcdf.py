@@ -5,7 +5,9 @@ Two ways to write:
 * :func:`write_netcdf` writes a whole file atomically: to a temporary file in the target
   directory (``.NAME.PID.XXXX.tmpSUFFIX``), then ``os.replace``; the temporary file is
   removed on any error.  ``graflow.simulate(...).to_netcdf``-style writes and the final
-  file of ``graflow run`` go this way: NetCDF-4, compressed, the gauges as a group.
+  file of ``graflow run`` go this way: NetCDF-4, compressed, the gauges as a group;
+  graflow's datasets with netCDF4 directly (:mod:`graflow.io.writer`, the file xarray
+  would write), any other with xarray.
 * :class:`RunFile` is the working file of ``graflow run``, appended as the run goes: NetCDF
   classic (64-bit offset) with an unlimited ``time`` dimension, one record per output time,
   synced and fsync'd after each.  A classic file commits a record by the record count in
@@ -37,6 +39,7 @@ try:
 except ImportError:  # pragma: no cover - not POSIX: no lock
     fcntl = None  # type: ignore[assignment]
 
+from graflow.io import writer
 from graflow.io.cf import GAUGE_GROUP
 from graflow.variables import FILL_VALUE, VARIABLES
 
@@ -137,8 +140,16 @@ def _encoding(ds: xr.Dataset) -> dict[str, dict[str, object]]:
 
 
 def _to_netcdf(ds: xr.Dataset, path: Path, mode: str, group: str | None) -> None:
-    ds.to_netcdf(path, mode=mode, format=FORMAT, engine=ENGINE, group=group,
-                 encoding=_encoding(ds))
+    """Write ``ds`` into ``path`` (``mode`` "w": a new file, "a": add ``group``): with
+    netCDF4 directly where :func:`graflow.io.writer.writable` (graflow's datasets; the file
+    xarray writes, without its imports of dask), else with xarray."""
+    encoding = _encoding(ds)
+    if writer.writable(ds, encoding):
+        with netCDF4.Dataset(path, mode, format=FORMAT) as nc:
+            writer.write_group(nc.createGroup(group) if group else nc, ds, encoding)
+    else:
+        ds.to_netcdf(path, mode=mode, format=FORMAT, engine=ENGINE, group=group,
+                     encoding=encoding)
 
 
 def write_netcdf(
