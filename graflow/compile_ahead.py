@@ -1,4 +1,4 @@
-"""A first two-phase run compiles on two cores.
+"""A first run compiles on two cores: two phases, and one medium (end of these notes).
 
 numba compiles one kernel at a time, in one process, and the two-phase path's cell update
 (``mixture_stepper.update_stack`` with the kernels below it: the friction batches, the
@@ -29,6 +29,15 @@ written). If the helper fails or takes longer than ``timeout``, the time loop co
 ``update_stack`` itself, as without this module; if this process cannot compile the coupled
 solve, the helper compiles it. ``GRAFLOW_COMPILE_AHEAD=0`` turns it off. The helper reports
 what it loaded and how long it took (:data:`LAST_HELPER_REPORT`).
+
+One medium: the time loop ``stepper.advance`` takes the face fluxes ``stepper._fluxes_of``
+and the cell update ``stepper.update`` as first-class functions as well
+(``graflow.numerics.layer_loop``). Where the face fluxes are not cached (two cores or more,
+no two-phase helper started early holding the other), :func:`start_layer_ahead`
+(``solver._LayerStepper.prepare``) starts a helper (:data:`LAYER_HELPER`) that compiles both
+kernels, while this process compiles the time loop and writes the run's first output;
+:func:`finish_layer_ahead` waits for it before the first step, whose call of the time loop
+loads both from the cache. The same fallbacks, ``GRAFLOW_COMPILE_AHEAD=0`` included.
 
 :func:`is_cached` tells whether numba's on-disk cache holds an entry a process can load,
 without compiling or loading it (graflow.kernel_cache builds the "compiling kernels" notice
@@ -67,6 +76,24 @@ print(json.dumps({"loaded": [k.py_func.__name__ for k in theirs
                   "start_s": round(t1 - t0, 2), "compile_s": round(t2 - t1, 2),
                   "diagnostics_s": round(time.perf_counter() - t2, 2),
                   "waited_s": round(sum(waited), 2)}))
+"""
+
+#: the helper of one medium: the run's scene on the first line of stdin (JSON); compiles the
+#: face fluxes (``stepper._fluxes_of``) and the cell update (``stepper.update``) for the
+#: signatures the time loop takes them with
+LAYER_HELPER = r"""
+import json, sys, time
+t0 = time.perf_counter()
+from graflow.schemas import Scene
+from graflow.solver import stepper_for
+from graflow.numerics import layer_loop, stepper
+path = stepper_for(Scene.from_json(sys.stdin.readline()))[0]
+t1 = time.perf_counter()
+stepper._fluxes_of.compile(layer_loop.fluxes_signature(path.records))
+t2 = time.perf_counter()
+stepper.update.compile(layer_loop.update_signature(path.records))
+print(json.dumps({"loaded": [], "start_s": round(t1 - t0, 2), "compile_s": round(t2 - t1, 2),
+                  "update_s": round(time.perf_counter() - t2, 2)}))
 """
 
 #: what the last helper printed, or None: ``loaded`` (what of :func:`parent_compiles` it
@@ -167,15 +194,17 @@ def _stage_signature(stepper):
 
 
 class _Helper:
-    """A helper process (:data:`HELPER`) compiling ``update_stack`` for ``stepper``, with the
-    files its output and errors go to."""
+    """A helper process running ``code`` (:data:`HELPER`: ``update_stack`` for ``stepper``;
+    :data:`LAYER_HELPER`: the face fluxes of one medium), with the files its output and
+    errors go to."""
 
-    def __init__(self, stepper):
+    def __init__(self, stepper, code: str | None = None):
         root = str(Path(__file__).resolve().parent.parent)  # the graflow this process runs
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(
             [root, *filter(None, [os.environ.get("PYTHONPATH")])]))
         self.out, self.err = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
-        self.proc = subprocess.Popen([sys.executable, "-c", HELPER], stdin=subprocess.PIPE,
+        code = HELPER if code is None else code  # the module's, as it is now
+        self.proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
                                      stdout=self.out, stderr=self.err, env=env, text=True)
         self.proc.stdin.write(stepper.scene.to_json() + "\n")
         self.proc.stdin.flush()
@@ -222,9 +251,12 @@ _EARLY: dict[str, _Helper] = {}
 
 
 def _stop_early() -> None:
-    """At exit: stop the helpers started early whose run never came."""
+    """At exit: stop the helpers started early whose run never came, and those of one
+    medium whose run never stepped (:data:`_LAYER`)."""
     while _EARLY:
         _EARLY.popitem()[1].close()
+    while _LAYER:
+        _LAYER.popitem()[1].close()
 
 
 atexit.register(_stop_early)
@@ -295,3 +327,71 @@ def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
             helper.close()
     except Exception as exc:  # noqa: BLE001 - no head start: the time loop compiles it all
         return f"serial: {type(exc).__name__}: {exc}"
+
+
+
+def _layer_needs_ahead(path) -> str | None:
+    """Why the single-medium ``path`` (``solver._LayerStepper``) needs no helper ('off',
+    'cached', 'one core', 'busy': a two-phase helper started early holds the other core),
+    or None."""
+    if os.environ.get("GRAFLOW_COMPILE_AHEAD", "1") == "0":
+        return "off"
+    from graflow.numerics import layer_loop, stepper
+
+    if is_cached(stepper._fluxes_of,
+                 tuple(layer_loop.fluxes_signature(path.records).args)) is not False:
+        return "cached"
+    if (os.cpu_count() or 1) < 2:
+        return "one core"
+    if _EARLY:
+        return "busy"
+    return None
+
+
+#: the helpers of one medium running (:func:`start_layer_ahead`), by their path's id
+_LAYER: dict[int, _Helper] = {}
+
+
+def start_layer_ahead(path) -> str:
+    """Start compiling the single-medium kernels of ``path`` (a ``solver._LayerStepper``)
+    on two cores where the face fluxes are not cached: a helper process
+    (:data:`LAYER_HELPER`) compiles the face fluxes and the cell update while this process
+    compiles the time loop (from their signatures, graflow.numerics.layer_loop) and then
+    writes the run's first output; :func:`finish_layer_ahead` waits for the helper before
+    the first step, whose call of the time loop then loads both kernels from the cache.
+    Returns 'started', or why not: 'off', 'cached', 'one core', 'busy', 'serial: <reason>'
+    (the run then compiles what is missing itself)."""
+    from graflow.numerics import layer_loop
+
+    try:
+        why = _layer_needs_ahead(path)
+        if why is not None:
+            return why
+        helper = _Helper(path, LAYER_HELPER)
+        _LAYER[id(path)] = helper
+        helper.release()  # it waits for nothing of this process
+        layer_loop.time_loop(path.records)  # meanwhile, the time loop
+        return "started"
+    except Exception as exc:  # noqa: BLE001 - no head start: the run compiles it all
+        return f"serial: {type(exc).__name__}: {exc}"
+
+
+def finish_layer_ahead(path, timeout: float = 600.0) -> str:
+    """Wait for the helper :func:`start_layer_ahead` started for ``path``: 'parallel', or
+    'serial: <reason>' (none started, or it failed: the run compiles the kernels itself)."""
+    helper = _LAYER.pop(id(path), None)
+    if helper is None:
+        return "serial: no helper started"
+    try:
+        return helper.finish(timeout)
+    except Exception as exc:  # noqa: BLE001 - the run compiles what is missing itself
+        return f"serial: {type(exc).__name__}: {exc}"
+    finally:
+        helper.close()
+
+
+def compile_layer_ahead(path, timeout: float = 600.0) -> str:
+    """:func:`start_layer_ahead` and, where it started a helper, :func:`finish_layer_ahead`:
+    what was done ('parallel' or why not)."""
+    started = start_layer_ahead(path)
+    return finish_layer_ahead(path, timeout) if started == "started" else started

@@ -4,9 +4,10 @@ notice).
 The solver's kernels are ``@njit(cache=True)``: the first process compiles them (tens of
 seconds) and writes numba's on-disk cache, later processes load it (well under a second).
 :func:`will_compile` tells the two apart without compiling or loading anything: it reads
-numba's cache index of each kernel a scene's path calls from Python (``stepper.advance`` for
-one medium; ``mixture_stepper.advance_stack``, the kernels it takes as first-class
-functions, ``update_stack`` and ``_stage``, and ``diagnostics`` for two phases), for the
+numba's cache index of each kernel a scene's path calls from Python (``stepper.advance``
+and the kernels it takes as first-class functions, ``_fluxes_of`` and ``update``, for one
+medium; ``mixture_stepper.advance_stack``, the kernels it takes, ``update_stack`` and
+``_stage``, and ``diagnostics`` for two phases), for the
 time loop the entry of the scene's own records (a law, a face flux, a bed: each compiles
 its own entry, graflow.numerics.records), wherever
 numba's cache locator puts it (``__pycache__`` beside the module, a user cache directory
@@ -23,19 +24,20 @@ from graflow.compile_ahead import is_cached
 from graflow.compile_ahead import leading_types as stepper_leading_types
 
 #: the notice, for whoever shows it: the compile part of a cold first run on the 2-core
-#: development machine (AMD EPYC, 2026-12-25; workflows/first_run.py,
-#: workflows/results/first_run_first_class.json: the cold run's wall time less the warm
-#: run's, pure fluid 6.3-7.6 s, pure grains 6.8-7.7 s, the saturated column 17.0-18.7 s
-#: compiling on two cores; a machine's single-core speed scales it; under 80 characters, a
-#: console line)
-MESSAGE = "compiling kernels (first run only: about 7 s, 18 s with two phases)"
+#: development machine (AMD EPYC, 2026-12-25; workflows/first_run.py, the cold run's wall
+#: time less the warm run's: workflows/results/first_run_layer_ahead.json, both media
+#: compiling on two cores, pure fluid 4.3-7.0 s, pure grains 5.1-6.7 s;
+#: first_run_first_class.json, the saturated column 17.0-18.7 s; a machine's single-core
+#: speed scales it; under 80 characters, a console line)
+MESSAGE = "compiling kernels (first run only: about 5 s, 18 s with two phases)"
 
 
 def entries(path) -> list[tuple]:
     """``(kernel, leading argument types)`` of each cache entry a run of the path object
-    ``path`` loads: the time loop for its records; for two phases also the kernels it takes
-    as first-class functions, each for its whole signature
-    (graflow.numerics.mixture_stepper.time_loop), and the diagnostics for any types (None)."""
+    ``path`` loads: the time loop for its records and the kernels it takes as first-class
+    functions, each for its whole signature (graflow.numerics.layer_loop,
+    graflow.numerics.mixture_stepper.time_loop); for two phases also the diagnostics for
+    any types (None)."""
     if hasattr(path, "U"):  # graflow.two_phase.TwoPhaseStepper
         from graflow.numerics import mixture_stepper as ms
 
@@ -43,9 +45,11 @@ def entries(path) -> list[tuple]:
                 (ms.update_stack, tuple(ms.update_signature(path.U, path.records).args)),
                 (ms._stage, tuple(ms.stage_signature(path.U, path.records).args)),
                 (ms.diagnostics, None)]
-    from graflow.numerics import stepper
+    from graflow.numerics import layer_loop, stepper
 
-    return [(stepper.advance, stepper_leading_types(path))]
+    return [(stepper.advance, stepper_leading_types(path)),
+            (stepper._fluxes_of, tuple(layer_loop.fluxes_signature(path.records).args)),
+            (stepper.update, tuple(layer_loop.update_signature(path.records).args))]
 
 
 def kernels(scene) -> tuple:

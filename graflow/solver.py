@@ -13,7 +13,7 @@ from typing import Callable
 import numpy as np
 
 from graflow.grid import Grid1D
-from graflow.numerics import stepper
+from graflow.numerics import layer_loop, stepper
 from graflow.binding import (Gauges, MaxStepsExceeded, UnsupportedSceneError,  # noqa: F401
                              bed_geometry, courant, finish_run, grain_law, integrator,
                              layer_friction, limiter_theta, max_steps_error, needs_two_phase)
@@ -80,18 +80,34 @@ class _LayerStepper:
                         max_step_halvings=int(num.max_step_halvings),
                         flux=FLUX_RECORDS[FLUXES[num.flux]](FLUXES[num.flux])),
             LayerGauges(g.idx, g.wgt, g.times, g.h, g.u, *g.scratch))
+        self._time_loop = None  # stepper.advance for these records (layer_loop.time_loop)
+        self.compiled_ahead: str | None = None  # what prepare() did (compile_layer_ahead)
 
     @property
     def gauge_next(self) -> int:
         return self.gauges.next
 
     def prepare(self) -> None:
-        """Nothing to do before the first output (one medium compiles on one core)."""
+        """Before the first output: a first run compiles its kernels on two cores, the
+        helper's part while this process writes the first output
+        (graflow.compile_ahead.start_layer_ahead)."""
+        if self.compiled_ahead is None:
+            from graflow.compile_ahead import start_layer_ahead
+
+            self.compiled_ahead = start_layer_ahead(self)
 
     def advance(self, t: float, t_end: float, max_steps: int) -> tuple[float, int, int]:
+        self.prepare()  # done by controller.drive; a path stepped directly does it here
         gauges = self.gauges
-        t, k, code, gauges.next = stepper.advance(*self.records, t, t_end, max_steps,
-                                                  gauges.next)
+        if self._time_loop is None:  # stepper.advance for these records, then its kernels
+            if self.compiled_ahead == "started":  # the helper's: loaded from the cache
+                from graflow.compile_ahead import finish_layer_ahead
+
+                self.compiled_ahead = finish_layer_ahead(self)
+            self._time_loop = layer_loop.time_loop(self.records)
+            layer_loop.bind_kernels(self.records)
+        t, k, code, gauges.next = self._time_loop(*self.records, t, t_end, max_steps,
+                                                  gauges.next, *layer_loop.kernels())
         return t, k, code
 
     def state(self) -> np.ndarray:

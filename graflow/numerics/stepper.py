@@ -651,14 +651,14 @@ def _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd):
+def _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd, fl, up):
     """The first forward-Euler stage into (h1, q1), redone with the same fluxes over Δt/2,
     at most max_step_halvings times, while it goes negative (a Courant number above 1/2 can
     empty a cell beyond what it holds: positivity needs Cr <= 1/2 per Euler stage); returns
     ``(code, dt)``."""
     halvings = 0
     while True:  # one call site of update (each passes every record: compile time)
-        code = update(s.h, s.q, s.h, s.q, 0.0, 1.0, dt, w.h1, w.q1, w, geo, fr, sch, drain,
+        code = up(s.h, s.q, s.h, s.q, 0.0, 1.0, dt, w.h1, w.q1, w, geo, fr, sch, drain,
                       Hd, Hqd)
         if code != NEGATIVE_THICKNESS or halvings >= sch.max_step_halvings:
             return code, dt
@@ -667,7 +667,8 @@ def _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drain, Hd, Hqd):
+def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drain, Hd, Hqd,
+            fl, up):
     """The Runge–Kutta stages of one step from the state ``s``, whose fluxes are in w.Hh,
     w.Hq (Eq. 105).
 
@@ -677,13 +678,13 @@ def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drai
     the same fluxes over Δt/2; a step whose second stage is faster than its first is
     shortened to the later speed, see the module notes)."""
     h, q, dx, stages, bad = s.h, s.q, geo.dx, sch.stages, w.bad
-    code, dt = _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd)
+    code, dt = _first_stage(s, w, geo, fr, sch, dt, drain, Hd, Hqd, fl, up)
     if code != OK or stages == 1:
         bad[BAD_BUFFER] = 1
         return code, dt, 1
     retries = 0
     while True:
-        a2 = _fluxes_of(w.h1, w.q1, w, geo, sch, wb, var_idx, n_var, shore)
+        a2 = fl(w.h1, w.q1, w, geo, sch, wb, var_idx, n_var, shore)
         if not (a2 * dt > POSITIVITY_CFL * dx * SPEED_TOL and a2 > a * SPEED_TOL
                 and retries < 8):
             break
@@ -692,8 +693,8 @@ def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drai
         # per Euler stage) would be lost; redo the step with the second stage's speed
         a = a2
         dt = min(t_end - t, min(sch.courant, POSITIVITY_CFL) * dx / a2)
-        _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore)
-        code = update(h, q, h, q, 0.0, 1.0, dt, w.h1, w.q1, w, geo, fr, sch, drain, Hd, Hqd)
+        fl(h, q, w, geo, sch, wb, var_idx, n_var, shore)
+        code = up(h, q, h, q, 0.0, 1.0, dt, w.h1, w.q1, w, geo, fr, sch, drain, Hd, Hqd)
         if code != OK:
             bad[BAD_BUFFER] = 1
             return code, dt, 1
@@ -703,11 +704,11 @@ def _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var, shore, drai
     hs, qs, hd, qd, out = w.h1, w.q1, w.h2, w.q2, 2
     for k in range(2, stages + 1):
         if k == 3:
-            _fluxes_of(w.h2, w.q2, w, geo, sch, wb, var_idx, n_var, shore)
+            fl(w.h2, w.q2, w, geo, sch, wb, var_idx, n_var, shore)
             hs, qs, hd, qd, out = w.h2, w.q2, w.h1, w.q1, 1
         b0, b1 = ((0.5, 0.5) if stages == 2
                   else ((0.75, 0.25) if k == 2 else (1.0 / 3.0, 2.0 / 3.0)))
-        code = update(hs, qs, h, q, b0, b1, dt, hd, qd, w, geo, fr, sch, drain, Hd, Hqd)
+        code = up(hs, qs, h, q, b0, b1, dt, hd, qd, w, geo, fr, sch, drain, Hd, Hqd)
         if code != OK:
             break
     bad[BAD_BUFFER] = out
@@ -758,12 +759,14 @@ def _gauges_after_step(s, geo, sch, gauges, t, t_new, g_next):
 
 
 @njit(cache=True, error_model="numpy")
-def advance(s, w, geo, fr, sch, gauges, t, t_end, max_steps, g_next):
+def advance(s, w, geo, fr, sch, gauges, t, t_end, max_steps, g_next, fl, up):
     """Advance the state ``s`` (:class:`graflow.numerics.records.LayerState`) in place from
     ``t`` towards ``t_end`` by at most ``max_steps`` steps of the ``sch.stages``-stage SSP
     Runge–Kutta method (1, 2 or 3), with the work arrays ``w``, the bed ``geo``, the basal
     friction ``fr``, the scheme ``sch`` and the gauge buffers ``gauges``
-    (:mod:`graflow.numerics.records`).
+    (:mod:`graflow.numerics.records`). ``fl`` and ``up`` are :func:`_fluxes_of` and
+    :func:`update`, taken as first-class functions (:mod:`graflow.numerics.layer_loop`:
+    the time loop compiles from their signatures, without their code).
 
     Returns ``(t, steps, code, g_next)``; on failure ``s`` keeps the last good state, ``t``
     is its time, ``w.bad[BAD_CELL]`` the offending cell and ``w.bad[BAD_BUFFER]`` the buffer
@@ -790,13 +793,13 @@ def advance(s, w, geo, fr, sch, gauges, t, t_end, max_steps, g_next):
         halvings = 0
         dt = t_end - t
         while True:  # one call site of _stages, which is inlined, and of _fluxes_of
-            a = _fluxes_of(h, q, w, geo, sch, wb, var_idx, n_var, shore)
+            a = fl(h, q, w, geo, sch, wb, var_idx, n_var, shore)
             if halvings == 0 and a > 0.0:
                 dt = min(dt, sch.courant * dx / a)
                 if t + dt > t_end - 1e-12 * dt:
                     dt = t_end - t
             code, dt, out = _stages(s, w, geo, fr, sch, t, t_end, a, dt, wb, var_idx, n_var,
-                                    shore, drain, Hd, Hqd)
+                                    shore, drain, Hd, Hqd, fl, up)
             if code != NEGATIVE_THICKNESS or halvings >= sch.max_step_halvings:
                 break
             halvings += 1  # a later stage went negative: the whole step over Δt/2

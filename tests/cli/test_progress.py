@@ -214,9 +214,10 @@ def test_tradeoff_quiet_keeps_the_summary(fake_study, tmp_path):
 def test_kernels_follow_the_scene_path():
     from graflow.numerics import mixture_stepper, stepper
 
-    assert kernel_cache.kernels(load_scene(SCENES / "dam_break_wet.yaml")) == (stepper.advance,)
-    # the two-phase time loop calls the cell update and the face fluxes as first-class
-    # functions, each with its own cache entry (mixture_stepper.time_loop)
+    # both time loops take the face fluxes and the cell update as first-class functions,
+    # each with its own cache entry (layer_loop.time_loop, mixture_stepper.time_loop)
+    assert kernel_cache.kernels(load_scene(SCENES / "dam_break_wet.yaml")) == (
+        stepper.advance, stepper._fluxes_of, stepper.update)
     assert kernel_cache.kernels(load_scene(SCENES / "saturated_column_dense.yaml")) == (
         mixture_stepper.advance_stack, mixture_stepper.update_stack, mixture_stepper._stage,
         mixture_stepper.diagnostics)
@@ -242,14 +243,15 @@ def test_cache_check_against_numba_itself(tmp_path):
     code = ("import json; from graflow import kernel_cache as kc; "
             "from graflow.schemas import load_scene; "
             f"s = load_scene({str(SCENES / 'dam_break_wet.yaml')!r}); "
-            "k, = kc.kernels(s); "
-            "print(json.dumps([len(k.overloads), kc.is_cached(k), kc.will_compile([s])]))")
+            "ks = kc.kernels(s); "  # the time loop and the two kernels it takes
+            "print(json.dumps([[len(k.overloads) for k in ks], [kc.is_cached(k) for k in ks], "
+            "kc.will_compile([s])]))")
     cold = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True, env=os.environ | {"NUMBA_CACHE_DIR": str(tmp_path)})
-    assert json.loads(cold.stdout) == [0, False, True]
+    assert json.loads(cold.stdout) == [[0, 0, 0], [False] * 3, True]
     warm = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)  # this process's cache location
-    assert json.loads(warm.stdout) == [0, True, False]
+    assert json.loads(warm.stdout) == [[0, 0, 0], [True] * 3, False]
 
 
 def test_two_phase_cache_check_follows_each_kernel_entry():

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from graflow.numerics import stepper
+from graflow.numerics import layer_loop, stepper
 from graflow.numerics.boundary import NG
 from graflow.numerics.records import (BedGeometry, CentralUpwindFlux, CoulombFriction,
                                       LayerFriction, LowDissipationFlux, MuIFriction,
@@ -140,7 +140,10 @@ def test_a_specialised_run_gives_the_run_time_selection_bit_for_bit(name, numeri
     for generic in (False, True):
         path, _ = stepper_for(scene)
         records = _generic(path.records) if generic else path.records
-        t, steps, code, _g = stepper.advance(*records, 0.0, scene.numerics.end_time, 40, 0)
+        loop = layer_loop.time_loop(records)
+        layer_loop.bind_kernels(records)
+        t, steps, code, _g = loop(*records, 0.0, scene.numerics.end_time, 40, 0,
+                                  *layer_loop.kernels())
         assert code == stepper.OK and steps == 40
         runs.append((t, records[0].h.copy(), records[0].q.copy(), records[5].h.copy()))
     (t0, h0, q0, g0), (t1, h1, q1, g1) = runs
@@ -202,7 +205,9 @@ UNUSED = {
 def test_a_cold_run_compiles_only_its_law_flux_and_reconstruction(name, tmp_path):
     """In a fresh process with an empty numba cache (a warm one loads ``advance`` with its
     callees linked in and compiles none of them, so it could not tell)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    # compiled in this process alone (no helper, graflow.compile_ahead), so that the probe
+    # sees every kernel the run compiles
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), GRAFLOW_COMPILE_AHEAD="0")
     proc = subprocess.run([sys.executable, "-c", PROBE, str(SCENES / name),
                            str(tmp_path / "out.nc")], env=env, cwd=tmp_path,
                           capture_output=True, text=True, timeout=900)
