@@ -195,8 +195,8 @@ def _stage_signature(stepper):
 
 class _Helper:
     """A helper process running ``code`` (:data:`HELPER`: ``update_stack`` for ``stepper``;
-    :data:`LAYER_HELPER`: the face fluxes of one medium), with the files its output and
-    errors go to."""
+    :data:`LAYER_HELPER`: the face fluxes and the cell update of one medium), with the files
+    its output and errors go to."""
 
     def __init__(self, stepper, code: str | None = None):
         root = str(Path(__file__).resolve().parent.parent)  # the graflow this process runs
@@ -329,7 +329,6 @@ def compile_two_phase_ahead(stepper, timeout: float = 600.0) -> str:
         return f"serial: {type(exc).__name__}: {exc}"
 
 
-
 def _layer_needs_ahead(path) -> str | None:
     """Why the single-medium ``path`` (``solver._LayerStepper``) needs no helper ('off',
     'cached', 'one core', 'busy': a two-phase helper started early holds the other core),
@@ -389,9 +388,3 @@ def finish_layer_ahead(path, timeout: float = 600.0) -> str:
     finally:
         helper.close()
 
-
-def compile_layer_ahead(path, timeout: float = 600.0) -> str:
-    """:func:`start_layer_ahead` and, where it started a helper, :func:`finish_layer_ahead`:
-    what was done ('parallel' or why not)."""
-    started = start_layer_ahead(path)
-    return finish_layer_ahead(path, timeout) if started == "started" else started

@@ -81,7 +81,7 @@ class _LayerStepper:
                         flux=FLUX_RECORDS[FLUXES[num.flux]](FLUXES[num.flux])),
             LayerGauges(g.idx, g.wgt, g.times, g.h, g.u, *g.scratch))
         self._time_loop = None  # stepper.advance for these records (layer_loop.time_loop)
-        self.compiled_ahead: str | None = None  # what prepare() did (compile_layer_ahead)
+        self.compiled_ahead: str | None = None  # compile_ahead.start_ / finish_layer_ahead
 
     @property
     def gauge_next(self) -> int:

@@ -1,4 +1,4 @@
-"""graflow.compile_ahead.start_layer_ahead: a first run of one medium compiles the face
+"""graflow.compile_ahead.start_layer_ahead and finish_layer_ahead: a first run of one medium compiles the face
 fluxes and the cell update in a helper process while it compiles the time loop and writes
 its first output (issue 17, item 3), and gets the same numbers.
 
@@ -29,22 +29,29 @@ from graflow.schemas.loading import load_scene
 from graflow.solver import stepper_for
 st = stepper_for(load_scene(sys.argv[1]))[0]
 report = {}
+
+
+def ahead(path):  # as a run does: started in prepare(), finished at the first step
+    started = ca.start_layer_ahead(path)
+    return ca.finish_layer_ahead(path) if started == "started" else started
+
+
 if sys.argv[2] in ("ahead", "warm"):
-    report["first"] = ca.compile_layer_ahead(st)
+    report["first"] = ahead(st)
     report["helper"] = ca.LAST_HELPER_REPORT
 else:
     os.environ["GRAFLOW_COMPILE_AHEAD"] = "0"
-    report["off"] = ca.compile_layer_ahead(st)
+    report["off"] = ahead(st)
     del os.environ["GRAFLOW_COMPILE_AHEAD"]
     cpu_count = os.cpu_count
     os.cpu_count = lambda: 1
-    report["one_core"] = ca.compile_layer_ahead(st)
+    report["one_core"] = ahead(st)
     os.cpu_count = cpu_count
     ca._EARLY["a two-phase helper"] = None
-    report["busy"] = ca.compile_layer_ahead(st)
+    report["busy"] = ahead(st)
     ca._EARLY.clear()
     ca.LAYER_HELPER = "import sys; sys.exit(3)"
-    report["failing_helper"] = ca.compile_layer_ahead(st)
+    report["failing_helper"] = ahead(st)
 st.compiled_ahead = "done"
 t, steps, code = st.advance(0.0, 10.0, 30)
 report["steps"], report["code"] = steps, code
@@ -56,7 +63,7 @@ report["compiled"] = sum(len(k.stats.cache_misses)
                          for k in (stepper.advance, stepper._fluxes_of, stepper.update))
 report["signatures"] = [len(k.signatures)
                         for k in (stepper.advance, stepper._fluxes_of, stepper.update)]
-report["again"] = ca.compile_layer_ahead(st)
+report["again"] = ahead(st)
 report["state"] = hashlib.sha256(st.h.tobytes() + st.q.tobytes()).hexdigest()
 print(json.dumps(report))
 """
