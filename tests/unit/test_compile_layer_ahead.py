@@ -133,3 +133,28 @@ def test_the_time_loop_compiles_without_the_kernels_it_calls(tmp_path):
                           env=env, cwd=tmp_path, capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert json.loads(proc.stdout.strip().splitlines()[-1]) == [1, 0, 0]
+
+
+def test_the_time_loop_is_called_without_looking_its_kernels_up(monkeypatch):
+    # the kernels go to the time loop as their compiled entries (layer_loop.kernels): a
+    # dispatcher passed instead makes numba look its entry up on every call
+    # (Dispatcher.get_compile_result, twice per kernel: 0.12 ms a call)
+    from numba import config
+    from numba.core.dispatcher import Dispatcher
+
+    from graflow.schemas.loading import load_scene
+    from graflow.solver import stepper_for
+
+    if config.DISABLE_JIT:
+        pytest.skip("without the JIT there is nothing to look up (NUMBA_DISABLE_JIT=1)")
+    path = stepper_for(load_scene(SCENES / "dam_break_wet.yaml"))[0]
+    path.compiled_ahead = "in this process"
+    t, steps, _ = path.advance(0.0, 1.0, 1)  # binds the kernels
+    lookups = []
+    real = Dispatcher.get_compile_result
+    monkeypatch.setattr(Dispatcher, "get_compile_result",
+                        lambda self, sig: lookups.append(sig) or real(self, sig))
+    for _ in range(3):
+        t, k, code = path.advance(t, 1.0, 2)
+        assert k == 2 and code == 0
+    assert lookups == []
