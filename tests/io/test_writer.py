@@ -119,8 +119,7 @@ def test_other_datasets_go_to_xarray(tmp_path, change):
         main = main.assign(wet=(("x",), np.ones(main.sizes["x"], dtype=bool)))
     elif change == "encoding":
         main["time"].encoding["chunksizes"] = (1,)
-    else:
-        pytest.importorskip("dask.array")
+    else:  # dask is one of graflow's dependencies (dask.distributed)
         main = main.chunk({"time": 1})
     assert not writer.writable(main, ncmod._encoding(main))
     back, _ = ncmod.open_run(write_netcdf(tmp_path / "o.nc", main, gauges))

@@ -139,14 +139,11 @@ def test_the_time_loop_is_called_without_looking_its_kernels_up(monkeypatch):
     # the kernels go to the time loop as their compiled entries (layer_loop.kernels): a
     # dispatcher passed instead makes numba look its entry up on every call
     # (Dispatcher.get_compile_result, twice per kernel: 0.12 ms a call)
-    from numba import config
     from numba.core.dispatcher import Dispatcher
 
     from graflow.schemas.loading import load_scene
     from graflow.solver import stepper_for
 
-    if config.DISABLE_JIT:
-        pytest.skip("without the JIT there is nothing to look up (NUMBA_DISABLE_JIT=1)")
     path = stepper_for(load_scene(SCENES / "dam_break_wet.yaml"))[0]
     path.compiled_ahead = "in this process"
     t, steps, _ = path.advance(0.0, 1.0, 1)  # binds the kernels
