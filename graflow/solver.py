@@ -105,8 +105,7 @@ class _LayerStepper:
 
                 self.compiled_ahead = finish_layer_ahead(self)
             self._time_loop = layer_loop.time_loop(self.records)
-            layer_loop.bind_kernels(self.records)
-            self._kernels = layer_loop.kernels(self.records)
+            self._kernels = layer_loop.bind_kernels(self.records)
         t, k, code, gauges.next = self._time_loop(*self.records, t, t_end, max_steps,
                                                   gauges.next, *self._kernels)
         return t, k, code

@@ -11,8 +11,8 @@ fluxes in a second process meanwhile (graflow.compile_ahead). One indirect call 
 The signatures are the keys of the kernels' cache entries; :func:`bind_kernels` compiles or
 loads both for them before the time loop's first call (numba before 0.61 looked a
 first-class argument up by its argument types and compiled it for those again,
-docs/contributing.md), and :func:`kernels` hands the time loop their compiled entries, whose
-addresses numba reads from them instead of looking them up on every call.
+docs/contributing.md), and hands the time loop their compiled entries, whose addresses
+numba reads from them instead of looking them up on every call.
 """
 
 from __future__ import annotations
@@ -72,26 +72,21 @@ def time_loop(records):
     return stepper.advance.overloads[sig].entry_point
 
 
-def bind_kernels(records) -> None:
+def bind_kernels(records) -> tuple:
     """Compile, or load from the cache, the face fluxes and the cell update for their
-    signatures, before the time loop's first call. Without the JIT nothing to do."""
-    from numba import config
-
-    if not config.DISABLE_JIT:
-        stepper._fluxes_of.compile(fluxes_signature(records))
-        stepper.update.compile(update_signature(records))
-
-
-def kernels(records) -> tuple:
-    """The two kernels as the time loop takes them, after :func:`bind_kernels`: each
-    compiled entry as a first-class function value whose address numba reads from it
-    (``numba.core.types.CompileResultWAP``); a dispatcher passed instead is looked up on
-    every call of the time loop (0.12 ms a call, docs/contributing.md). Without the JIT the
-    Python functions."""
+    signatures, before the time loop's first call, and return them as the time loop takes
+    them: each compiled entry as a first-class function value whose address numba reads
+    from it (``numba.core.types.CompileResultWAP``); a dispatcher passed instead is looked up
+    on every call of the time loop (0.12 ms a call, docs/contributing.md). Without the JIT
+    the Python functions."""
     from numba import config
     from numba.core.types import CompileResultWAP
 
     if config.DISABLE_JIT:
         return stepper._fluxes_of, stepper.update
-    return (CompileResultWAP(stepper._fluxes_of.overloads[fluxes_signature(records).args]),
-            CompileResultWAP(stepper.update.overloads[update_signature(records).args]))
+    entries = []
+    for kernel, sig in ((stepper._fluxes_of, fluxes_signature(records)),
+                        (stepper.update, update_signature(records))):
+        kernel.compile(sig)
+        entries.append(CompileResultWAP(kernel.overloads[sig.args]))
+    return tuple(entries)

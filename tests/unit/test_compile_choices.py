@@ -141,9 +141,8 @@ def test_a_specialised_run_gives_the_run_time_selection_bit_for_bit(name, numeri
         path, _ = stepper_for(scene)
         records = _generic(path.records) if generic else path.records
         loop = layer_loop.time_loop(records)
-        layer_loop.bind_kernels(records)
         t, steps, code, _g = loop(*records, 0.0, scene.numerics.end_time, 40, 0,
-                                  *layer_loop.kernels(records))
+                                  *layer_loop.bind_kernels(records))
         assert code == stepper.OK and steps == 40
         runs.append((t, records[0].h.copy(), records[0].q.copy(), records[5].h.copy()))
     (t0, h0, q0, g0), (t1, h1, q1, g1) = runs

@@ -136,7 +136,7 @@ def test_the_time_loop_compiles_without_the_kernels_it_calls(tmp_path):
 
 
 def test_the_time_loop_is_called_without_looking_its_kernels_up(monkeypatch):
-    # the kernels go to the time loop as their compiled entries (layer_loop.kernels): a
+    # the kernels go to the time loop as their compiled entries (layer_loop.bind_kernels): a
     # dispatcher passed instead makes numba look its entry up on every call
     # (Dispatcher.get_compile_result, twice per kernel: 0.12 ms a call)
     from numba.core.dispatcher import Dispatcher
