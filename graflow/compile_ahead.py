@@ -151,15 +151,16 @@ def parent_compiles(stepper) -> list[tuple]:
     ``update_stack``: the coupled μ(Iv) solve of the friction batch
     (``physics.coupled_friction.coupled_mu_iv_speeds``, the largest kernel below
     ``update_stack``), for the types ``mixture_stepper._coupled_batch`` calls it with: eight
-    rows of the batch scratch ``kf``, nine floats, six rows, the count. Chosen by measurement
-    (module notes): with the whole coupled batch, or both batch kernels, this process took
-    longer than the helper, which then waited."""
+    rows of the batch scratch ``kf``, eight floats, seven rows (each entry's relaxation time
+    and the scratch), the count. Chosen by measurement (module notes): with the whole coupled
+    batch, or both batch kernels, this process took longer than the helper, which then
+    waited."""
     from numba import float64, int64, typeof
 
     from graflow.physics.coupled_friction import coupled_mu_iv_speeds
 
     row = typeof(stepper.records[0].kf[0])
-    return [(coupled_mu_iv_speeds, (row,) * 8 + (float64,) * 9 + (row,) * 6 + (int64,))]
+    return [(coupled_mu_iv_speeds, (row,) * 8 + (float64,) * 8 + (row,) * 7 + (int64,))]
 
 
 def _load_when_ready(stream, kernels) -> list[float]:

@@ -53,10 +53,13 @@ B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED, B_US = ra
 # output, and what friction_after_basal needs
 (C_CELL, C_U, C_W, C_ADT, C_X0, C_E1, C_K2Q, C_Q, C_PHI, C_SHEAR, C_S, C_LO, C_HI, C_STATE,
  C_OUT, C_PHI1, C_UG, C_UF, C_UW, C_SHARE, C_LOCKED, C_US) = range(13, 35)
-N_KF = 35
+# the time each batch entry's stiff sources act for (stepper._friction_time of its cell)
+B_DT, C_DT = 35, 36
+N_KF = 37
 assert (B_UF, B_UW, B_SHARE, B_LOCKED, B_US) == tuple(range(B_UG + 1, B_UG + 6))
 assert (C_UF, C_UW, C_SHARE, C_LOCKED, C_US) == tuple(range(C_UG + 1, C_UG + 6))
-from graflow.numerics.stepper import POSITIVITY_CFL, SPEED_TOL, cells_around  # noqa: E402
+from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, _friction_time,  # noqa: E402
+                                      cells_around)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -168,7 +171,7 @@ def _finish_batch_entry(Uout, e, j, kf, row, k, us_rel, phi0, phi1, dt, gc_c, ka
 
 
 @borrowing_kernel
-def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
+def _coupled_batch(Uout, kf, count, gc_c, kappa_c, geo, manning, p, e):
     """The basal friction of the ``count`` cells of mode COUPLED stored in the rows C_* of
     ``kf`` (their state before it in ``Uout``), solved together
     (physics.coupled_friction.coupled_mu_iv_speeds), then the rest of their friction and
@@ -181,29 +184,29 @@ def _coupled_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
     coupled_mu_iv_speeds(kf[C_W], kf[C_ADT], kf[C_X0], kf[C_E1], kf[C_K2Q], kf[C_Q],
                          kf[C_PHI], kf[C_SHEAR], p.k3, p.phi_c, p.phi_lo, mu1,
                          mu1 if coulomb else p.mix_mu2, p.mix_i0,
-                         0.0 if coulomb else 1.0, p.phi_max, dt, kf[C_S], kf[C_LO],
+                         0.0 if coulomb else 1.0, p.phi_max, kf[C_DT], kf[C_S], kf[C_LO],
                          kf[C_HI], kf[C_STATE], kf[C_OUT], kf[C_PHI1], count)
     for k in range(count):
         # the dilatancy relaxation at the new speed: the solve's (the φ^s its friction
         # pressure took, as dilatancy_relaxation would give it on a bed without curvature)
         _finish_batch_entry(Uout, e, int(kf[C_CELL, k]), kf, C_UG, k,
                             math.copysign(kf[C_OUT, k], kf[C_U, k]), kf[C_PHI, k],
-                            kf[C_PHI1, k], dt, gc_c, kappa_c, geo, manning, p)
+                            kf[C_PHI1, k], kf[C_DT, k], gc_c, kappa_c, geo, manning, p)
 
 
 @borrowing_kernel
-def _fixed_load_batch(Uout, kf, count, dt, gc_c, kappa_c, geo, manning, p, e):
+def _fixed_load_batch(Uout, kf, count, gc_c, kappa_c, geo, manning, p, e):
     """The μ(Iv) basal friction at the fixed load (Eq. 86) of the ``count`` cells stored in
     the rows B_* of ``kf`` (their state before it in ``Uout``), solved together
     (physics.mixture.mu_iv_velocities), then the rest of their friction and their dilatancy
     relaxation on the new velocity (a dilating cell whose pore-pressure feedback is
     negligible is in this batch too)."""
-    mu_iv_velocities(kf[B_U], dt, kf[B_LOAD], kf[B_CV], p.mix_mu1, p.mix_mu2,
+    mu_iv_velocities(kf[B_U], kf[B_DT], kf[B_LOAD], kf[B_CV], p.mix_mu1, p.mix_mu2,
                      p.mix_i0, p.phi_c, kf[B_OUT], count)
     for k in range(count):
         # the dilatancy relaxation on the new velocity (phi1 < 0: dilatancy_relaxation)
         _finish_batch_entry(Uout, e, int(kf[B_CELL, k]), kf, B_UG, k, kf[B_OUT, k], -1.0,
-                            -1.0, dt, gc_c, kappa_c, geo, manning, p)
+                            -1.0, kf[B_DT, k], gc_c, kappa_c, geo, manning, p)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -284,6 +287,26 @@ def _screen_euler_stage(e, j, code, neg_tol, bad, neg_value):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _stiff_time(dt_f, held_in, grains, held, h_min):
+    """The time the stiff sources of a cell act for: a1 Δt (``dt_f``) blended by the pure
+    grain layer's share of the cell's volume (``grains`` over ``held``) with the weighted
+    time of the single-medium grain laws (stepper._friction_time: a1 Δt × the volume the
+    stage's fluxes and gravity were evaluated at, ``held_in``, over the combined one,
+    ``held``). A cell of pure grains takes the single path's time and one of pure fluid a1 Δt
+    (the single path does not weight Manning), so that one medium gives the single paths'
+    numbers (the degeneracy tests); a mixture keeps a1 Δt, where weighting its coupled drag,
+    friction and dilatancy made the Δt orders of the columns and cases no better and some
+    worse (docs/two-phase.md, Section 6); between them the share moves the time
+    continuously, so a vanishing film of either kind changes the run continuously."""
+    if grains == 0.0:
+        return dt_f
+    weighted = _friction_time(dt_f, held_in, held, h_min)
+    if grains == held:
+        return weighted
+    return dt_f + (grains / held) * (weighted - dt_f)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, coupled):
     """The stiff source sequence over a1 Δt on the combined stage value e of cell j:
     settling of a grain-free mixture, pore filling (of pure grains and of a sub-grain film),
@@ -314,6 +337,7 @@ def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, cou
         kf[B_U, batch] = u_rel
         kf[B_LOAD, batch] = load_m
         kf[B_CV, batch] = c_v
+        kf[B_DT, batch] = dt_f
         _keep_for_after_basal(kf, B_UG, batch, ug, uf, uw, share, locked, us_lower)
         batch += 1
     elif mode == COUPLED:  # the friction at the new speed: also solved at once
@@ -321,6 +345,7 @@ def _stiff_sources(e, j, a0, dt_f, gc, kappa, u_wall, p, kf, manning, batch, cou
         kf[C_U, coupled] = u_rel
         kf[C_X0, coupled] = x0
         kf[C_ADT, coupled] = a_dt
+        kf[C_DT, coupled] = dt_f
         _keep_feedback(kf, coupled, u_rel, feedback, p)
         _keep_for_after_basal(kf, C_UG, coupled, ug, uf, uw, share, locked, us_lower)
         coupled += 1
@@ -437,20 +462,22 @@ def update_stack(U, U0, a0, a1, dt, Uout, w, bed, sch, p):
         # see graflow.numerics.stepper.update)
         for r in range(ROWS):
             e[r] = a0 * U0[r, j] + a1 * e[r]
+        held = e[HG] + e[HF] + e[HS] + e[HW]
         if e[HG] == 0.0 and e[HF] == 0.0 and e[HS] == 0.0 and e[HW] == 0.0:  # a dry cell
             for r in range(ROWS):
                 Uout[r, j] = 0.0
             kf[KF_FLUID, j] = 0.0
             kf[KF_MIX, j] = 0.0
             continue
-        batch, coupled = _stiff_sources(e, j, a0, dt_f, gc, kappa_c[j], geo[GEO_U_WALL, j], p,
+        tau = _stiff_time(dt_f, hg + hf + hs + hw, e[HG], held, h_min)
+        batch, coupled = _stiff_sources(e, j, a0, tau, gc, kappa_c[j], geo[GEO_U_WALL, j], p,
                                         kf, manning, batch, coupled)
         for r in range(ROWS):
             Uout[r, j] = e[r]
     if batch > 0:
-        _fixed_load_batch(Uout, kf, batch, dt_f, gc_c, kappa_c, geo, manning, p, e)
+        _fixed_load_batch(Uout, kf, batch, gc_c, kappa_c, geo, manning, p, e)
     if coupled > 0:
-        _coupled_batch(Uout, kf, coupled, dt_f, gc_c, kappa_c, geo, manning, p, e)
+        _coupled_batch(Uout, kf, coupled, gc_c, kappa_c, geo, manning, p, e)
     return _check_results(Uout, j0, j1, code, neg_value, neg_tol, bad)
 
 

@@ -184,8 +184,9 @@ def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_
                          mu1, mu2, i0, rate_terms, phi_max, relax_dt, s, lo, hi, state, out,
                          out_phi, count):
     """:func:`coupled_mu_iv_speed` for the first ``count`` entries of the arrays ``w`` …
-    ``shear_per_v`` (``a`` = K3 (φ^s − φ^c) from ``phi_s``), into ``out``, and the relaxed
-    φ^s of each entry's last evaluation into ``out_phi`` (:func:`_coupled_solve`; within
+    ``shear_per_v`` and ``relax_dt`` (each entry's relaxation time; ``a`` = K3 (φ^s − φ^c)
+    from ``phi_s``), into ``out``, and the relaxed φ^s of each entry's last evaluation into
+    ``out_phi`` (:func:`_coupled_solve`; within
     NEWTON_TOL of the final speed): the same numbers, bit for bit. The entries take :data:`COUPLED_BATCH_STEPS` Newton steps together, one step
     of all of them at a time (the scalar solve is a chain of square roots, divisions and an
     exponential that one cell at a time leaves the processor waiting on); the entries still
@@ -203,13 +204,13 @@ def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_
         if state[k] == PROBE:
             state[k], s[k], lo[k], hi[k] = _root_below(
                 w[k], a_dt[k], load[k], e1[k], k3, k2q[k], q[k], phi_s[k], phi_c, phi_lo,
-                mu1, dmu, i0, rate_terms, phi_max, shear_per_v[k], relax_dt)
+                mu1, dmu, i0, rate_terms, phi_max, shear_per_v[k], relax_dt[k])
     for _ in range(COUPLED_BATCH_STEPS):
         for k in range(count):
             if state[k] == SEARCHING:
                 g, dg, out_phi[k] = _residual(
                     s[k], w[k], a_dt[k], load[k], e1[k], k3, k2q[k], q[k], phi_s[k], phi_c,
-                    phi_lo, mu1, dmu, i0, rate_terms, phi_max, shear_per_v[k], relax_dt)
+                    phi_lo, mu1, dmu, i0, rate_terms, phi_max, shear_per_v[k], relax_dt[k])
                 s[k], lo[k], hi[k], done = _newton_update(s[k], lo[k], hi[k], g, dg)
                 if done:
                     state[k] = CONVERGED
@@ -223,4 +224,4 @@ def coupled_mu_iv_speeds(w, a_dt, load, e1, k2q, q, phi_s, shear_per_v, k3, phi_
                                                 k3 * (phi_s[k] - phi_c), k3, k2q[k], q[k],
                                                 phi_s[k], phi_c, phi_lo, mu1, mu2, i0,
                                                 rate_terms, phi_max, shear_per_v[k],
-                                                relax_dt)
+                                                relax_dt[k])

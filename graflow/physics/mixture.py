@@ -260,15 +260,15 @@ BATCH_NEWTON_STEPS = 3
 @borrowing_kernel
 def mu_iv_velocities(u_star, dt, load, c_v, mu1, mu2, i0, phi_c, out, count):
     """:func:`mu_iv_velocity` (μ(Iv) of Eq. 86, stopping rule of Eqs. 105–107) for the first
-    ``count`` entries of the arrays
-    ``u_star``, ``load``, ``c_v``, into ``out``; the same numbers, bit for bit. A fixed number
-    of Newton steps with the converged entries frozen, written without early exits so that
-    the loop vectorises (the scalar solve is a chain of square roots and divisions that one
-    cell at a time leaves the processor waiting on); entries still unconverged after
-    :data:`BATCH_NEWTON_STEPS` are redone by the scalar solve."""
+    ``count`` entries of the arrays ``u_star``, ``dt`` (each entry's time step), ``load``,
+    ``c_v``, into ``out``; the same numbers, bit for bit. A fixed number of Newton steps with
+    the converged entries frozen, written without early exits so that the loop vectorises
+    (the scalar solve is a chain of square roots and divisions that one cell at a time leaves
+    the processor waiting on); entries still unconverged after :data:`BATCH_NEWTON_STEPS` are
+    redone by the scalar solve."""
     for k in range(count):
-        done, value, qa, qb, r, dmu, s = _mu_iv_start(u_star[k], dt, load[k], c_v[k], mu1, mu2,
-                                                      phi_c)
+        done, value, qa, qb, r, dmu, s = _mu_iv_start(u_star[k], dt[k], load[k], c_v[k], mu1,
+                                                      mu2, phi_c)
         lo, hi = 0.0, s
         finished = done
         for _ in range(BATCH_NEWTON_STEPS):
@@ -280,7 +280,7 @@ def mu_iv_velocities(u_star, dt, load, c_v, mu1, mu2, i0, phi_c, out, count):
         out[k] = value if done else (math.copysign(s * s, u_star[k]) if finished else np.nan)
     for k in range(count):
         if out[k] != out[k]:
-            out[k] = mu_iv_velocity(u_star[k], dt, load[k], c_v[k], mu1, mu2, i0, phi_c)
+            out[k] = mu_iv_velocity(u_star[k], dt[k], load[k], c_v[k], mu1, mu2, i0, phi_c)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

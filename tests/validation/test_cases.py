@@ -29,11 +29,11 @@ EXPECTED = {
     # its tail (the paper's Fig. 10 shows "a very small amount"); reported in the report
     "water_leaves_front_and_tail": False,
     "dry_column_comes_to_rest": True,
-    # not reproduced at the test's 300 cells: at t = 0.25 s both fronts are at 0.474 m; at
-    # the case's 600 cells the coarse front leads by 2 mm (0.485 against 0.483 m). With
-    # friction and dilatancy solved together the fine column's suction no longer holds its
-    # early collapse back (issue 11)
-    "coarse_collapses_faster": False,
+    # reproduced at the test's 300 cells since the friction time of the stages is weighted
+    # by the stage input's thickness (stepper._friction_time, 2026-12-25): at t = 0.25 s the
+    # coarse front is at 0.478 m, the fine one at 0.474 m (before: both at 0.474 m); at the
+    # case's 600 cells 0.487 against 0.483 m (0.485 against 0.483 m before)
+    "coarse_collapses_faster": True,
     "fine_pure_grain_front_over_dilating_mixture": True,
     "water_flows_out_ahead": True,
     "pure_grain_layer_over_mixture": True,

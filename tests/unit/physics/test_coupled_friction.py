@@ -23,7 +23,8 @@ def _batch(cells, rate_terms, relax_dt):
     q = 3 * ETA / h_shear
     out, out_phi, scratch = np.empty(n), np.empty(n), [np.empty(n) for _ in range(4)]
     coupled_mu_iv_speeds(w, a_dt, load, e1, K2 * q, q, phi, 3.0 / h_shear, K3, PHI_C, PHI_LO,
-                         MU1, MU2, I0, rate_terms, PHI_MAX, relax_dt, *scratch, out, out_phi, n)
+                         MU1, MU2, I0, rate_terms, PHI_MAX, np.full(n, relax_dt), *scratch, out, out_phi,
+                         n)
     scalar = np.array([coupled_mu_iv_speed(w[k], a_dt[k], load[k], e1[k],
                                            K3 * (phi[k] - PHI_C), K3, K2 * q[k], q[k], phi[k],
                                            PHI_C, PHI_LO, MU1, MU2, I0, rate_terms, PHI_MAX,

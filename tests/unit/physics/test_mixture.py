@@ -369,7 +369,7 @@ def test_batch_mu_iv_is_the_scalar_solve_bit_for_bit(entries, dt):
     u, load, c_v = (np.array(column, dtype=float) for column in zip(*entries))
     c_v[::3] = np.inf if len(c_v) > 2 else c_v[::3]  # p_b = 0: grains stopped
     out = np.full(len(u) + 1, -7.0)
-    mu_iv_velocities(u, dt, load, c_v, MU1, MU2, I0, PHI_C, out, len(u))
+    mu_iv_velocities(u, np.full(len(u), dt), load, c_v, MU1, MU2, I0, PHI_C, out, len(u))
     ref = [mu_iv_velocity(u[k], dt, load[k], c_v[k], MU1, MU2, I0, PHI_C) for k in range(len(u))]
     assert out[:-1].tolist() == ref
     assert out[-1] == -7.0  # only the first `count` entries are written
@@ -387,6 +387,6 @@ def test_batch_mu_iv_redoes_unconverged_entries():
         s, lo, hi, converged = mixture._mu_iv_newton.py_func(s, lo, hi, qa, qb, r, dmu, c_v[0], I0)
     assert steps > mixture.BATCH_NEWTON_STEPS  # the entry does reach the fallback
     out = np.zeros(2)
-    mu_iv_velocities(u, 0.3, load, c_v, MU1, MU2, I0, PHI_C, out, 2)
+    mu_iv_velocities(u, np.full(2, 0.3), load, c_v, MU1, MU2, I0, PHI_C, out, 2)
     for k in range(2):
         assert out[k] == mu_iv_velocity(u[k], 0.3, load[k], c_v[k], MU1, MU2, I0, PHI_C)
