@@ -57,8 +57,9 @@ EXPECTED = {
     # rear; the fast drum's front is over-saturated with a little under-saturated mixture and
     # its middle under-saturated, not over-saturated (Fig. 11b): not reproduced. Its profile
     # is longer but not thinner (issue 11's closures and Manning n = 0.027 for the viscous
-    # fluid): 6.32 against 6.01 m long, 0.588 against 0.577 m thick at 120 cells; 8.30
-    # against 6.28 m, 0.590 against 0.533 m at the case's 400 cells: not reproduced
+    # fluid): 6.32 against 6.01 m long, 0.588 against 0.577 m thick at 120 cells; 7.93
+    # against 6.28 m, 0.589 against 0.533 m at the case's 400 cells (2026-12-25): not
+    # reproduced
     "slow_steady": True, "slow_regimes": True, "fast_steady": True,
     "fast_regimes": False, "fast_longer_and_thinner": False,
 }
