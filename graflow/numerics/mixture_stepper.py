@@ -53,12 +53,12 @@ B_CELL, B_U, B_LOAD, B_CV, B_OUT, B_UG, B_UF, B_UW, B_SHARE, B_LOCKED, B_US = ra
 # output, and what friction_after_basal needs
 (C_CELL, C_U, C_W, C_ADT, C_X0, C_E1, C_K2Q, C_Q, C_PHI, C_SHEAR, C_S, C_LO, C_HI, C_STATE,
  C_OUT, C_PHI1, C_UG, C_UF, C_UW, C_SHARE, C_LOCKED, C_US) = range(13, 35)
-# the time each batch entry's stiff sources act for (stepper._friction_time of its cell)
+# the time each batch entry's stiff sources act for (stepper.friction_time of its cell)
 B_DT, C_DT = 35, 36
 N_KF = 37
 assert (B_UF, B_UW, B_SHARE, B_LOCKED, B_US) == tuple(range(B_UG + 1, B_UG + 6))
 assert (C_UF, C_UW, C_SHARE, C_LOCKED, C_US) == tuple(range(C_UG + 1, C_UG + 6))
-from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, _friction_time,  # noqa: E402
+from graflow.numerics.stepper import (POSITIVITY_CFL, SPEED_TOL, friction_time,  # noqa: E402
                                       cells_around)
 
 
@@ -290,7 +290,7 @@ def _screen_euler_stage(e, j, code, neg_tol, bad, neg_value):
 def _stiff_time(dt_f, held_in, grains, held, h_min):
     """The time the stiff sources of a cell act for: a1 Δt (``dt_f``) blended by the pure
     grain layer's share of the cell's volume (``grains`` over ``held``) with the weighted
-    time of the single-medium grain laws (stepper._friction_time: a1 Δt × the volume the
+    time of the single-medium grain laws (stepper.friction_time: a1 Δt × the volume the
     stage's fluxes and gravity were evaluated at, ``held_in``, over the combined one,
     ``held``). A cell of pure grains takes the single path's time and one of pure fluid a1 Δt
     (the single path does not weight Manning), so that one medium gives the single paths'
@@ -300,7 +300,7 @@ def _stiff_time(dt_f, held_in, grains, held, h_min):
     continuously, so a vanishing film of either kind changes the run continuously."""
     if grains == 0.0:
         return dt_f
-    weighted = _friction_time(dt_f, held_in, held, h_min)
+    weighted = friction_time(dt_f, held_in, held, h_min)
     if grains == held:
         return weighted
     return dt_f + (grains / held) * (weighted - dt_f)

@@ -44,7 +44,7 @@ ONE = np.uint64(1)  # the step of the unsigned cell indices of the update loops
 # fluxed into a vanishing mass (free fall over 10 km reaches 440 m s-1); the friction step
 # then takes the desingularised velocity of the face fluxes instead (_friction_velocity)
 FILM_SPEED = 1.0e3
-# the largest factor h_in/hn of a stage's friction time (_friction_time): a cell that drains
+# the largest factor h_in/hn of a stage's friction time (friction_time): a cell that drains
 # to a film within a stage keeps a finite friction time
 FRICTION_TIME_CAP = 1.0e3
 STAGES = {"forward_euler": 1, "ssp_rk2": 2, "ssp_rk3": 3}  # numerics.time_integrator
@@ -133,7 +133,7 @@ def _friction_velocity(qn, hn, h_min):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _friction_time(dt_f, h_in, hn, h_min):
+def friction_time(dt_f, h_in, hn, h_min):
     """The time the friction of a stage acts for on its combined value: ``dt_f`` = a1 Δt
     scaled by h_in/hn, the stage input's thickness over the combined one (capped at
     FRICTION_TIME_CAP). The friction's impulse on q is then a1 Δt σ h_in: weighted by the
@@ -142,8 +142,8 @@ def _friction_time(dt_f, h_in, hn, h_min):
     change over the step (Coulomb while the grains move one way) keeps the integrator's
     order. Weighted by hn instead (the implicit step alone), the stages of SSP-RK2 add
     ½ Δt σ (h¹ + hⁿ⁺¹) where Heun adds ½ Δt σ (hⁿ + h¹): a first-order error in Δt
-    wherever h changes, as in a spreading heap (docs/numerics.md, "The friction time"). At rest
-    h_in = hn, and the stopping rule and fixed points are those of the implicit step. A film
+    wherever h changes, as in a spreading heap (docs/numerics.md, "The friction time"). At
+    rest h_in = hn, and the stopping rule and fixed points are those of the implicit step. A film
     thinner than h_min keeps dt_f: there hn is the difference of much larger fluxes, and
     its ratio would carry their round-off into the friction. Only the grain laws take it:
     Manning's friction per unit mass k(h)|u|u depends on h itself, through k taken once per
@@ -344,13 +344,13 @@ def update(h, q, h0, q0, a0, a1, dt, h_out, q_out, w, geo, fr, sch, drain, Hd, H
     g sinζ h (Eqs. 68, 71); F_τ the implicit friction step over τ of the law ``fr``,
     applied to the combined stage value: over Δt after the first stage, over Δt/2 after the
     second, for the grain laws (Coulomb, μ(I)) each scaled by the stage input's thickness
-    over the combined one (:func:`_friction_time`). Friction is thus L-stable (no part of an unrelaxed state survives the Heun
-    average: stopped grains are at rest, steady flows are fixed points) and the hyperbolic
-    part keeps SSP-RK2. Manning's k(h) is evaluated once per step, at the first stage's
-    thickness (``w.kf``), and reused in the second. Returns a failure code and writes the
-    first offending cell into ``w.bad[BAD_CELL]``. With ``drain`` (a fluid on a slope, whose
-    shoreline cells are reconstructed as lakes at rest) the fluxes are first limited by the
-    draining time step of the cells they leave
+    over the combined one (:func:`friction_time`). Friction is thus L-stable (no part of an
+    unrelaxed state survives the Heun average: stopped grains are at rest, steady flows are
+    fixed points) and the hyperbolic part keeps SSP-RK2. Manning's k(h) is evaluated once
+    per step, at the first stage's thickness (``w.kf``), and reused in the second. Returns a
+    failure code and writes the first offending cell into ``w.bad[BAD_CELL]``. With ``drain``
+    (a fluid on a slope, whose shoreline cells are reconstructed as lakes at rest) the fluxes
+    are first limited by the draining time step of the cells they leave
     (:func:`graflow.numerics.well_balance.drained_fluxes`, into the scratch Hd, Hqd; 1, or
     2 on a periodic domain; 0: none).
     """
@@ -427,8 +427,9 @@ def _select_update_law(fr, h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, geo, sch, h_out
 def _manning_cell(h, q, h0, q0, j, a0, a1, lam, dt, dt_f, Hh, Hq, gs_c, gc_c, r_e, inv_r_c,
                   hoop, u_wall, h_min, g, n_manning, first, h_out, q_out, kf, neg_tol):
     """One cell of :func:`_update_manning`: its stage values, the Manning step over ``dt_f``
-    (not scaled by :func:`_friction_time`: see there) with k computed into ``kf[j]`` where ``first`` (a constant of each of the two loops, which
-    LLVM folds) and read from it otherwise; 1 where the cell fails the checks, else 0."""
+    (not scaled by :func:`friction_time`: see there) with k computed into ``kf[j]`` where
+    ``first`` (a constant of each of the two loops, which LLVM folds) and read from it
+    otherwise; 1 where the cell fails the checks, else 0."""
     he, hn, qn = _stage_cell(h, q, h0, q0, j, j - ONE, j + ONE, a0, a1, lam, dt, Hh, Hq,
                              gs_c, gc_c, r_e, inv_r_c, hoop, neg_tol)
     u_star = qn / hn if hn > 0.0 else 0.0  # the friction acts on the true velocity
@@ -504,7 +505,7 @@ def _update_friction(h, q, h0, q0, a0, a1, dt, dx, Hh, Hq, gs_c, gc_c, kappa_c, 
         normal = gc_c[j] + kappa_c[j] * u_star * u_star
         # basal friction acts on the velocity relative to the bed (a moving drum wall)
         u_b = _wall_speed(u_wall, j)
-        tau = _friction_time(dt_f, h[j], hn, h_min)
+        tau = friction_time(dt_f, h[j], hn, h_min)
         u = _friction(fr, u_star - u_b, hn, tau, normal, h_min) + u_b
         qn = hn * u
         h_out[j] = hn

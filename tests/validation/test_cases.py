@@ -30,7 +30,7 @@ EXPECTED = {
     "water_leaves_front_and_tail": False,
     "dry_column_comes_to_rest": True,
     # reproduced at the test's 300 cells since the friction time of the stages is weighted
-    # by the stage input's thickness (stepper._friction_time, 2026-12-25): at t = 0.25 s the
+    # by the stage input's thickness (stepper.friction_time, 2026-12-25): at t = 0.25 s the
     # coarse front is at 0.478 m, the fine one at 0.474 m (before: both at 0.474 m); at the
     # case's 600 cells 0.487 against 0.483 m (0.485 against 0.483 m before)
     "coarse_collapses_faster": True,

@@ -51,7 +51,7 @@ def test_mangeney_l1_falls_under_refinement(flux, report):
     # since the edge velocities are kept within their neighbours' (single_layer.reconstruct):
     # 0.058, 0.0032, 0.0107, 0.0070 m (central-upwind) and 0.018, 0.037, 0.0057, 0.0070 m
     # (low dissipation) at N = 200 … 1600 (2026-12-25, with the friction time of
-    # stepper._friction_time; before it 0.098, 0.043, 0.0057, 0.0095 and 0.078, 0.013,
+    # stepper.friction_time; before it 0.098, 0.043, 0.0057, 0.0095 and 0.078, 0.013,
     # 0.011, 0.0095 m); the two finest must be at most half the coarsest on average and the
     # finest within 8 cells (0.02 m)
     assert front_errors[-2:].mean() <= 0.5 * front_errors[0], fronts

@@ -7,7 +7,7 @@ by t = 0.5 s). Every grain moves downslope throughout (the back's speed u0 + m t
 0.74 m/s at its lowest), so the friction is the same constant force everywhere: unlike
 Mangeney's dam break (`test_granular_dam_break.py`, where h behind the fan does not change)
 the thickness under that force changes everywhere, which is what tests how the friction step
-is weighted within the Runge–Kutta stages (`stepper._friction_time`).
+is weighted within the Runge–Kutta stages (`stepper.friction_time`).
 
 Tolerances and where they come from:
 * Δt: at N = 800 the profiles at Courant 0.4, 0.2, 0.1, 0.05 against Courant 0.025 fall at
