@@ -462,13 +462,13 @@ def update_stack(U, U0, a0, a1, dt, Uout, w, bed, sch, p):
         # see graflow.numerics.stepper.update)
         for r in range(ROWS):
             e[r] = a0 * U0[r, j] + a1 * e[r]
-        held = e[HG] + e[HF] + e[HS] + e[HW]
         if e[HG] == 0.0 and e[HF] == 0.0 and e[HS] == 0.0 and e[HW] == 0.0:  # a dry cell
             for r in range(ROWS):
                 Uout[r, j] = 0.0
             kf[KF_FLUID, j] = 0.0
             kf[KF_MIX, j] = 0.0
             continue
+        held = e[HG] + e[HF] + e[HS] + e[HW]
         tau = _stiff_time(dt_f, hg + hf + hs + hw, e[HG], held, h_min)
         batch, coupled = _stiff_sources(e, j, a0, tau, gc, kappa_c[j], geo[GEO_U_WALL, j], p,
                                         kf, manning, batch, coupled)

@@ -58,10 +58,10 @@ def _exact_h(x, t):
     return thacker_planar(x, t, RADIUS, H_CENTRE, AMPLITUDE, g=G)[0]
 
 
-def _scene(cells, flux=None, two_phase=False):
+def _scene(cells, flux=None, two_phase=False, h_min=H_MIN):
     x = np.linspace(-HALF_LENGTH, HALF_LENGTH, 4001)
     slope_deg = math.degrees(HALF_LENGTH / RADIUS)
-    numerics = {"end_time": PERIOD, "output_times": [0.0, *TIMES], "h_min": H_MIN,
+    numerics = {"end_time": PERIOD, "output_times": [0.0, *TIMES], "h_min": h_min,
                 "gravity": G}
     if flux is not None:
         numerics["flux"] = flux
@@ -143,12 +143,7 @@ def test_default_h_min_is_what_stops_convergence_in_a_shallow_bowl():
     # it is 6.3e-5 at N = 800 (70 times less; asked: 8); so the bound is the dry threshold,
     # not the scheme
     def error_at_quarter(cells, h_min):
-        scene = _scene(cells)
-        scene = parse_scene(scene.model_dump(by_alias=True, exclude_none=True)
-                            | {"numerics": {**scene.numerics.model_dump(by_alias=True,
-                                                                         exclude_none=True),
-                                            "h_min": h_min}})
-        r = run(scene)
+        r = run(_scene(cells, h_min=h_min))
         dx = 2.0 * HALF_LENGTH / cells
         edges = -HALF_LENGTH + dx * np.arange(cells + 1)
         exact = cell_averages(lambda x: _exact_h(x, TIMES[0]), edges)
