@@ -60,7 +60,13 @@ class Numerics(SchemaModel):
         units=NO_UNITS,
     )
     h_min: Real = quantity(
-        1e-4, description="thickness below which a cell is treated as dry, in m, in (0, 0.1]", units="m", gt=0.0, le=0.1
+        1e-4,
+        description="thickness below which a cell is treated as dry, in m, in (0, 0.1]; keep it "
+        "at most 1 % of the flow's depth (graflow run warns above that: the flow's margins lag "
+        "by an error of about h_min over the depth)",
+        units="m",
+        gt=0.0,
+        le=0.1,
     )
     # the bound admits geotechnical-centrifuge models: 1000 m s-2 is about 100 g (the Webb
     # et al. 2024 column collapses reach 28.1 g = 275.4 m s-2)

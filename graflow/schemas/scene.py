@@ -59,6 +59,11 @@ __all__ = [
 ]
 
 
+#: ``graflow run`` warns where numerics.h_min exceeds this share of the deepest initial flow
+#: (:meth:`Scene._dry_threshold_warnings`): the error it adds is then about 1 % or more
+H_MIN_SHARE_WARNED = 1e-2
+
+
 def _check_finite(problems: list, loc: tuple[str, ...], x: np.ndarray, values: np.ndarray) -> bool:
     """Append a problem unless ``values`` are finite at every cell centre; True if they are."""
     if np.all(np.isfinite(values)):
@@ -174,13 +179,41 @@ class Scene(SchemaModel):
 
     def input_warnings(self) -> list[str]:
         """Valid settings that do not fit the run (an output or gauge interval longer than
-        the run): ``graflow run`` prints them and records them in the file."""
+        the run, a dry threshold that is not small against the flow): ``graflow run`` prints
+        them and records them in the file."""
         warnings = self.numerics.schedule_warnings()
+        warnings.extend(self._dry_threshold_warnings())
         if self.gauges is not None and self.gauges.interval > self.numerics.end_time:
             warnings.append(f"gauges.interval = {self.gauges.interval:g} s is longer than "
                             f"numerics.end_time = {self.numerics.end_time:g} s: the stations "
                             "sample only t = 0")
         return warnings
+
+    def deepest_initial_flow(self) -> float:
+        """The largest initial thickness of all layers together over the cell centres, in m
+        (0 for a scene that starts dry)."""
+        x = self.domain.cell_centres()
+        total = np.zeros_like(x)
+        for layer in (self.initial.grain_layer, self.initial.fluid_layer, self.initial.mixture_layer):
+            if layer is not None:
+                total += layer.thickness.evaluate(x)
+        return float(total.max(initial=0.0))
+
+    def _dry_threshold_warnings(self) -> list[str]:
+        """``numerics.h_min`` above :data:`H_MIN_SHARE_WARNED` of the deepest initial flow.
+        Layers thinner than h_min are dry for the scheme, so the thin margins of a flow lag:
+        in Thacker's sloshing bowl the relative L1 error after one period is about h_min over
+        the depth (measured: 2.0e-2 at 2 %, 1.0e-2 at 1 %, 1.1e-3 at 0.1 %; the scheme's own
+        error at N = 800 is 8.8e-5; docs/numerics.md, "The dry threshold")."""
+        deepest = self.deepest_initial_flow()
+        h_min = self.numerics.h_min
+        if deepest <= 0.0 or h_min <= H_MIN_SHARE_WARNED * deepest:
+            return []
+        return [f"numerics.h_min = {h_min:g} m is {100.0 * h_min / deepest:.3g} % of the deepest "
+                f"initial flow ({deepest:.3g} m): layers thinner than h_min count as dry, and the "
+                "flow's thin margins lag by an error of about that share (docs/numerics.md, "
+                f"\"The dry threshold\"); give numerics.h_min <= {1e-3 * deepest:.2g} m (0.1 % "
+                "of the depth) for a flow this shallow"]
 
     def to_json(self, indent: int | None = None) -> str:
         """Canonical JSON of the fully resolved scene (defaults included)."""

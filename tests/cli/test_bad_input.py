@@ -350,6 +350,19 @@ def test_output_interval_longer_than_the_run_is_a_recorded_warning(tmp_path):
     assert main.sizes["time"] == 2
 
 
+def test_h_min_large_against_a_shallow_flow_is_a_recorded_warning(tmp_path):
+    # a 5 mm flow at the default h_min = 1e-4 m (2 %; docs/numerics.md, "The dry threshold")
+    scene = tmp_path / "scene.yaml"
+    shallow = {"background": 0.0, "shapes": [{"kind": "box", "start": 0.0, "end": 0.5,
+                                              "value": 0.005}]}
+    scene.write_text(yaml.safe_dump(tiny(**{"initial.fluid_layer.thickness": shallow})))
+    res = runner.invoke(app, ["run", str(scene), "-o", str(tmp_path / "out.nc"), "-q"])
+    assert res.exit_code == 0, res.output
+    assert "warning: numerics.h_min = 0.0001 m is 2 % of the deepest initial flow" in res.stderr
+    main, _ = open_run(tmp_path / "out.nc")
+    assert "numerics.h_min" in main.attrs["graflow_warnings"]
+
+
 @pytest.fixture
 def fake_run(monkeypatch):
     state = {"failed": True, "error": None}

@@ -185,3 +185,61 @@ def test_load_scene_error_carries_source(tmp_path: Path):
         load_scene(p)
     assert ei.value.source == str(p)
     assert ei.value.errors == [str(ei.value)]
+
+
+# --- the dry-threshold warning (numerics.h_min against the deepest initial flow) ----------
+
+def _fluid_scene(depth: float, h_min: float | None = None) -> Scene:
+    numerics = {"end_time": 1.0, "output_interval": 0.5}
+    if h_min is not None:
+        numerics["h_min"] = h_min
+    return parse_scene({"domain": {"length": 1.0, "cells": 20},
+                        "fluid": {"density": 1000.0},
+                        "initial": {"fluid_layer": {"thickness": {"background": 0.0, "shapes": [
+                            {"kind": "box", "start": 0.2, "end": 0.5, "value": depth}]}}},
+                        "numerics": numerics})
+
+
+def test_h_min_above_one_percent_of_the_depth_is_warned_with_field_value_and_advice():
+    # the default 1e-4 m over a 5 mm flow (2 %: Thacker's bowl, docs/numerics.md "The dry
+    # threshold": relative L1 2.0e-2 after one period)
+    warnings = _fluid_scene(0.005).input_warnings()
+    assert len(warnings) == 1, warnings
+    text = warnings[0]
+    for fragment in ("numerics.h_min = 0.0001 m", "2 % of the deepest initial flow (0.005 m)",
+                     "numerics.h_min <= 5e-06 m"):
+        assert fragment in text, text
+
+
+@pytest.mark.parametrize(("depth", "h_min", "warned"), [
+    (0.01, 1e-4, False),       # exactly 1 %: the bound itself is not warned
+    (0.01, 1.0001e-4, True),   # just above it
+    (0.005, 5e-6, False),      # what the warning suggests
+    (0.0, 1e-4, False),        # a scene that starts dry has no depth to compare with
+])
+def test_dry_threshold_warning_bound(depth, h_min, warned):
+    scene = _fluid_scene(depth, h_min)
+    assert scene.deepest_initial_flow() == pytest.approx(depth, rel=1e-12)
+    assert any("numerics.h_min" in w for w in scene.input_warnings()) is warned
+
+
+def test_deepest_initial_flow_sums_the_layers():
+    d = base_scene()  # granular dam break with a 1 cm fluid layer over every cell
+    scene = parse_scene(d)
+    x = scene.domain.cell_centres()
+    grains = scene.initial.grain_layer.thickness.evaluate(x)
+    assert scene.deepest_initial_flow() == pytest.approx(float((grains + 0.01).max()), rel=1e-12)
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_no_example_scene_is_warned(path: Path):
+    # every bundled example is at 0.01-0.17 % (docs/numerics.md, "The dry threshold")
+    assert load_scene(path).input_warnings() == []
+
+
+def test_no_case_scene_is_warned():
+    from graflow.experiments.base import REGISTRY
+
+    for name, cls in REGISTRY.items():
+        for run, scene in cls(cells=50).runs().items():
+            assert scene.input_warnings() == [], (name, run)
