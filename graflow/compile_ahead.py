@@ -197,7 +197,13 @@ def _stage_signature(stepper):
 class _Helper:
     """A helper process running ``code`` (:data:`HELPER`: ``update_stack`` for ``stepper``;
     :data:`LAYER_HELPER`: the face fluxes and the cell update of one medium), with the files
-    its output and errors go to."""
+    its output and errors go to.
+
+    The helper imports the graflow this process runs: its directory comes first on the
+    helper's ``PYTHONPATH``, and ``-P`` keeps ``python -c`` from putting the working
+    directory before it (a run started in a folder that holds another graflow, such as a
+    second checkout, had the helper compile that one's kernels, which the run could not
+    load: it compiled them again itself and took twice as long)."""
 
     def __init__(self, stepper, code: str | None = None):
         root = str(Path(__file__).resolve().parent.parent)  # the graflow this process runs
@@ -205,7 +211,7 @@ class _Helper:
             [root, *filter(None, [os.environ.get("PYTHONPATH")])]))
         self.out, self.err = tempfile.TemporaryFile("w+"), tempfile.TemporaryFile("w+")
         code = HELPER if code is None else code  # the module's, as it is now
-        self.proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
+        self.proc = subprocess.Popen([sys.executable, "-P", "-c", code], stdin=subprocess.PIPE,
                                      stdout=self.out, stderr=self.err, env=env, text=True)
         self.proc.stdin.write(stepper.scene.to_json() + "\n")
         self.proc.stdin.flush()

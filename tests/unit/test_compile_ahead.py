@@ -158,3 +158,30 @@ def test_the_time_loop_compiles_without_the_kernels_it_calls(tmp_path):
                           cwd=tmp_path, capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert json.loads(proc.stdout.strip().splitlines()[-1]) == [1, 0, 0]
+
+
+def test_the_helper_imports_this_graflow_from_a_folder_that_holds_another(tmp_path,
+                                                                         monkeypatch):
+    # a run started in a checkout of another graflow (or any folder with a `graflow`
+    # package): `python -c` would put that folder first on the helper's sys.path, and the
+    # helper would compile the other tree's kernels, which this run cannot load
+    decoy = tmp_path / "graflow"
+    decoy.mkdir()
+    (decoy / "__init__.py").write_text("raise ImportError('the decoy graflow')\n")
+    monkeypatch.chdir(tmp_path)
+
+    class Stand:  # what _Helper reads of a stepper
+        class scene:  # noqa: N801
+            @staticmethod
+            def to_json():
+                return "{}"
+
+    code = "import sys, graflow; sys.stdin.readline(); print(graflow.__file__)"
+    helper = compile_ahead._Helper(Stand, code)
+    try:
+        assert helper.proc.wait(timeout=60) == 0
+        helper.out.seek(0)
+        imported = Path(helper.out.read().strip())
+    finally:
+        helper.close()
+    assert imported == Path(compile_ahead.__file__).resolve().parent / "__init__.py"
