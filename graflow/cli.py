@@ -734,6 +734,8 @@ def _sweep(spec: Path, output: Path | None, workers: int | None, scheduler: str 
     store = sweeps.default_store(out)
     if store.exists() and not store.is_dir():
         raise _error(f"store {str(store)!r} exists and is not a directory", EXIT_BAD_INPUT)
+    for warning in sweeps.member_warnings(plan):
+        typer.echo(f"warning: {warning}", err=True)
     with Display(quiet) as display:
         display.note(f"{len(plan.members)} members ({plan.design}: "
                      + " × ".join(f"{a.name} {len(a.values)}" for a in plan.axes) + ")"

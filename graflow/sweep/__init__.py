@@ -25,7 +25,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from graflow.sweep.engine import EngineSummary
     from graflow.sweep.spec import SweepPlan, SweepSpec
 
-__all__ = ["SweepOutcome", "default_store", "plan_sweep", "run_sweep", "sweep"]
+__all__ = ["SweepOutcome", "default_store", "member_warnings", "plan_sweep", "run_sweep",
+           "sweep"]
 
 _LAZY = {
     "Engine": "graflow.sweep.engine", "SCHEDULER_ENV": "graflow.sweep.engine",
@@ -86,6 +87,31 @@ def plan_sweep(spec: "SweepSpec | Mapping | str | Path") -> "SweepPlan":
         raise TypeError(f"spec must be a SweepSpec, a mapping or a path, not "
                         f"{type(spec).__name__}")
     return expand(spec, root)
+
+
+def _members_text(indices: list[int]) -> str:
+    """``member 3`` or ``members 0-3, 7``: member indices as ranges."""
+    spans: list[list[int]] = []
+    for i in indices:
+        if spans and i == spans[-1][1] + 1:
+            spans[-1][1] = i
+        else:
+            spans.append([i, i])
+    text = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in spans)
+    return f"member{'s' if len(indices) > 1 else ''} {text}"
+
+
+def member_warnings(plan: "SweepPlan") -> list[str]:
+    """The warnings of the members' scenes (:meth:`graflow.schemas.Scene.input_warnings`:
+    what ``graflow run`` would print for each), one line per distinct warning with the
+    members it concerns (``members 0-3, 7: numerics.h_min = …``), in the order of their first
+    member. :func:`run_sweep` records them in the dataset (``graflow_warnings``) and
+    ``graflow sweep`` prints them."""
+    where: dict[str, list[int]] = {}
+    for m in plan.members:
+        for text in m.scene.input_warnings():
+            where.setdefault(text, []).append(m.index)
+    return [f"{_members_text(indices)}: {text}" for text, indices in where.items()]
 
 
 def _metric(plan, records) -> tuple[list[float] | None, str]:
@@ -149,6 +175,9 @@ def run_sweep(spec: "SweepSpec | Mapping | str | Path", output: str | Path | Non
         "members_run": summary.ran, "members_retried": summary.retried,
         "members_lost": summary.lost}
     main, gauges = gather(plan, ordered, provenance, metrics, units)
+    warnings = member_warnings(plan)
+    if warnings:
+        main.attrs["graflow_warnings"] = "; ".join(warnings)
     if out is not None:
         write_sweep(out, main, gauges)
     return SweepOutcome(main, gauges, plan, summary, out,

@@ -273,3 +273,31 @@ def test_unreachable_scheduler_exits_2(tmp_path):
     assert res.exit_code == 2, res.output
     assert "cannot reach the dask scheduler at 'tcp://127.0.0.1:9'" in res.stderr
     assert "Traceback" not in res.output
+
+
+def test_member_warnings_are_printed_grouped_and_recorded(tmp_path):
+    # h_min = 0.02 m is 2 % of the 1 m deep release (docs/numerics.md, "The dry threshold"):
+    # the two members with it share one warning line; the two at the default have none
+    write(tmp_path / "base.json", base_scene())
+    spec = write(tmp_path / "hmin.json", {
+        "base": "base.json", "axes": {"numerics.h_min": [1e-4, 0.02],
+                                      "numerics.courant": [0.2, 0.4]}})
+    plan = graflow.sweep.plan_sweep(spec)
+    assert [m.index for m in plan.members if m.scene.numerics.h_min == 0.02] == [2, 3]
+    warnings = graflow.sweep.member_warnings(plan)
+    assert len(warnings) == 1, warnings
+    assert warnings[0].startswith("members 2-3: numerics.h_min = 0.02 m is 2 % of the "
+                                  "deepest initial flow (1 m)"), warnings
+    out = tmp_path / "hmin.nc"
+    res = runner.invoke(app, ["sweep", str(spec), "-o", str(out), "-w", "0", "-q"])
+    assert res.exit_code == 0, res.output
+    assert f"warning: {warnings[0]}" in res.stderr
+    ds = xr.open_dataset(out, decode_times=False)
+    assert ds.attrs["graflow_warnings"] == warnings[0]
+
+
+def test_members_text_writes_ranges():
+    from graflow.sweep import _members_text
+
+    assert _members_text([3]) == "member 3"
+    assert _members_text([0, 1, 2, 3, 7, 9, 10]) == "members 0-3, 7, 9-10"
