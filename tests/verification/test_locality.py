@@ -1,0 +1,73 @@
+"""Locality and translation by whole cells: two identical releases far apart evolve as each
+alone, bit for bit, on both paths.
+
+A cell's update reads only its neighbours (two cells each way), so two bodies that have not
+met do not interact; the scheme is the same in every cell, so a release shifted by whole
+cells gives the shifted result; and two translated copies have the same largest wave speed,
+so all three runs take the same time steps. What the check exercises: the kernels skip the
+empty cells outside the occupied range (`stepper.occupied_range`,
+`mixture_stepper._held_span_stack`, `_occupied_range`), which here is one range with an
+empty gap in the middle, and every per-cell branch (regime switches, films, the batch solves
+of the two-phase friction) must give the same bits wherever the cell sits. A range or batch
+index that slipped would change or lose cells of one body. Measured: 0 difference in every
+field (water with Manning, Coulomb grains, the dense saturated column); asked exactly 0.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from graflow.schemas import parse_scene
+from graflow.solver import run
+
+REPO = Path(__file__).resolve().parents[2]
+
+MEDIA = {
+    "fluid": ("fluid_layer", {"fluid": {"manning_n": 0.03}}),
+    "coulomb": ("grain_layer", {"grains": {"diameter": 1e-3, "rheology": {
+        "kind": "coulomb", "friction_angle": 20.0}}}),
+}
+
+
+def _one_medium(medium, starts):
+    layer, media = MEDIA[medium]
+    return parse_scene({
+        "domain": {"origin": 0.0, "length": 4.0, "cells": 400, "left": "wall", "right": "wall"},
+        **media,
+        "initial": {layer: {"thickness": {"background": 0.0, "shapes": [
+            {"kind": "box", "start": a, "end": a + 0.4, "value": 0.1} for a in starts]}}},
+        "numerics": {"end_time": 0.4, "output_times": [0.0, 0.2, 0.4]}})
+
+
+def _two_phase(starts):
+    d = yaml.safe_load((REPO / "experiments" / "scenes" / "saturated_column_dense.yaml")
+                       .read_text())
+    d.pop("gauges")
+    d["domain"] = {"origin": 0.0, "length": 0.8, "cells": 400, "left": "wall", "right": "wall"}
+    d["initial"]["mixture_layer"]["thickness"] = {"background": 0.0, "shapes": [
+        {"kind": "box", "start": a, "end": a + 0.04, "value": 0.06} for a in starts]}
+    d["numerics"] = {"end_time": 0.3, "output_times": [0.0, 0.15, 0.3]}
+    return parse_scene(d)
+
+
+def _assert_sum_of_parts(both, first, second):
+    assert both.status == first.status == second.status == "completed"
+    assert both.steps == first.steps == second.steps
+    for name, values in both.fields.items():
+        a, b = np.nan_to_num(first.fields[name]), np.nan_to_num(second.fields[name])
+        # the bodies' supports are disjoint: sum the extensive fields, merge the others
+        parts = np.maximum(a, b) if name.endswith("_fraction") else a + b
+        assert np.array_equal(np.nan_to_num(values), parts), name
+
+
+@pytest.mark.parametrize("medium", sorted(MEDIA))
+def test_two_releases_of_one_medium_evolve_as_each_alone(medium):
+    _assert_sum_of_parts(run(_one_medium(medium, [1.0, 2.6])),
+                         run(_one_medium(medium, [1.0])), run(_one_medium(medium, [2.6])))
+
+
+def test_two_saturated_columns_evolve_as_each_alone():
+    _assert_sum_of_parts(run(_two_phase([0.2, 0.52])), run(_two_phase([0.2])),
+                         run(_two_phase([0.52])))
