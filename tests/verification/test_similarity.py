@@ -26,7 +26,9 @@ the length scaling.
 
 Scenes: a 0.1 m box released on a table bed from 25° to 5° with an outflow (one medium:
 water with Manning, Coulomb and μ(I) grains; 200 cells, t = 0.6 s); the dense and loose
-saturated columns of `saturated_column_dense.yaml` (140 cells of 0.28 m, t = 0.5 s).
+saturated columns of `saturated_column_dense.yaml` (140 cells of 0.28 m, t = 0.5 s); and
+each on an axisymmetric level domain, released as a disc (the hoop terms: measured 0 …
+3.3e-15 on one medium, 7.5e-14 … 1.1e-12 on two phases).
 """
 
 import json
@@ -90,6 +92,23 @@ def _two_phase(phi_s0, gravity=1.0, length=1.0, cells=140):
     return parse_scene(d)
 
 
+def _axisymmetric(scene):
+    """The same scene on an axisymmetric level domain (r from the axis, a wall there), the
+    release a disc of 0.2 of the domain's radius: the hoop terms and the r-weights of the
+    fluxes (dimension 1/r) are then in every update."""
+    d = json.loads(scene.to_json())
+    d["domain"].update(origin=0.0, geometry="axisymmetric", left="wall")
+    d["bed"] = {"kind": "constant", "inclination": 0.0}
+    for layer in ("grain_layer", "fluid_layer", "mixture_layer"):
+        if d["initial"].get(layer):
+            d["initial"][layer]["thickness"]["shapes"][0].update(
+                start=0.0, end=0.2 * d["domain"]["length"])
+    return parse_scene(d)
+
+
+GEOMETRIES = {"plane": lambda scene: scene, "axisymmetric": _axisymmetric}
+
+
 def _defect(base, scaled, length_factor, velocity_factor):
     """Largest relative difference of every field of ``scaled`` from ``base`` in its units."""
     assert base.status == scaled.status == "completed"
@@ -106,24 +125,29 @@ def _defect(base, scaled, length_factor, velocity_factor):
     return out
 
 
+@pytest.mark.parametrize("geometry", sorted(GEOMETRIES))
 @pytest.mark.parametrize("kind", ["manning", "coulomb", "mu_i"])
-def test_one_medium_is_similar_under_gravity_and_length(kind, report):
-    base = run(_one_medium(kind))
+def test_one_medium_is_similar_under_gravity_and_length(kind, geometry, report):
+    shape = GEOMETRIES[geometry]
+    base = run(shape(_one_medium(kind)))
     for label, scaled, length, speed in (
-            ("gravity", run(_one_medium(kind, gravity=LAM)), 1.0, ROOT),
-            ("length", run(_one_medium(kind, length=LAM)), LAM, ROOT)):
+            ("gravity", run(shape(_one_medium(kind, gravity=LAM))), 1.0, ROOT),
+            ("length", run(shape(_one_medium(kind, length=LAM))), LAM, ROOT)):
         defects = _defect(base, scaled, length, speed)
-        report(f"similarity_{kind}_{label}", float(f"{max(defects.values()):.2g}"))
+        report(f"similarity_{kind}_{geometry}_{label}", float(f"{max(defects.values()):.2g}"))
         assert max(defects.values()) <= TOL_ONE, (label, defects)
 
 
+@pytest.mark.parametrize("geometry", sorted(GEOMETRIES))
 @pytest.mark.parametrize("phi_s0", [0.6, 0.55], ids=["dense", "loose"])
-def test_two_phases_are_similar_under_gravity_and_length(phi_s0, report):
-    base = run(_two_phase(phi_s0))
+def test_two_phases_are_similar_under_gravity_and_length(phi_s0, geometry, report):
+    shape = GEOMETRIES[geometry]
+    base = run(shape(_two_phase(phi_s0)))
     for label, scaled, length, speed in (
-            ("gravity", run(_two_phase(phi_s0, gravity=LAM)), 1.0, ROOT),
-            ("length", run(_two_phase(phi_s0, length=LAM)), LAM, ROOT)):
+            ("gravity", run(shape(_two_phase(phi_s0, gravity=LAM))), 1.0, ROOT),
+            ("length", run(shape(_two_phase(phi_s0, length=LAM))), LAM, ROOT)):
         defects = _defect(base, scaled, length, speed)
         assert {"mixture_layer_thickness", "basal_excess_pore_pressure"} <= set(defects)
-        report(f"similarity_two_phase_{phi_s0}_{label}", float(f"{max(defects.values()):.2g}"))
+        report(f"similarity_two_phase_{phi_s0}_{geometry}_{label}",
+               float(f"{max(defects.values()):.2g}"))
         assert max(defects.values()) <= TOL_TWO, (label, defects)
