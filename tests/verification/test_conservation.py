@@ -1,7 +1,11 @@
-"""Mass of each medium is conserved to 1e-12 relative in a closed domain (walls or periodic).
+"""Mass of each medium is conserved to 1e-12 relative in a closed domain (walls or periodic),
+and the momentum of a frictionless fluid on a level periodic domain to round-off.
 
 The scheme is in flux form and the wall faces carry no mass, so only round-off (and the
 clipping of round-off negatives at drying fronts, −1e-9 h_min at most) can change the mass.
+On a level bed without friction the momentum equation has no source either, and on a
+periodic domain its flux differences telescope: Σ q changes by round-off only (measured
+at most 2.0e-16 of Σ|q| over 755–875 steps, both fluxes; asked 1e-13).
 """
 
 import numpy as np
@@ -48,3 +52,19 @@ def test_grain_mass_closed_domain(rheology, flux):
     m = _mass(r, "grain_layer", phi=0.6)
     assert np.abs(m / m[0] - 1).max() < 1e-12
     assert r.fields["grain_layer_thickness"][-1][r.x > 0].sum() > 0  # it reached the runout
+
+
+@pytest.mark.parametrize("u0", [0.0, 0.3])
+def test_frictionless_fluid_momentum_on_a_level_periodic_domain(u0, flux):
+    scene = fluid_scene(200, {"background": 0.05, "shapes": [{"kind": "box", "start": -0.5,
+                                                               "end": 0.5, "value": 0.2}]},
+                        2.0, domain={"left": "periodic", "right": "periodic"},
+                        fluid={"manning_n": 0.0}, velocity={"background": u0},
+                        numerics={"output_interval": 0.5, "flux": flux})
+    r = run(scene)
+    h, u = r.fields["fluid_layer_thickness"], r.fields["fluid_layer_velocity"]
+    assert h.min() >= 0.05 * 0.5  # wet everywhere: u = q/h exactly (h ≥ h_min)
+    q = h * u
+    total = q.sum(axis=1)
+    assert np.abs(total - total[0]).max() <= 1e-13 * np.abs(q).sum(axis=1).max() + 1e-16
+    assert np.abs(u[-1] - u0).max() > 0.05  # the waves did move
