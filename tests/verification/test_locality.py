@@ -10,7 +10,10 @@ empty cells outside the occupied range (`stepper.occupied_range`,
 empty gap in the middle, and every per-cell branch (regime switches, films, the batch solves
 of the two-phase friction) must give the same bits wherever the cell sits. A range or batch
 index that slipped would change or lose cells of one body. Measured: 0 difference in every
-field (water with Manning, Coulomb grains, the dense saturated column); asked exactly 0.
+field (water with Manning, Coulomb grains, the dense saturated column). Asked: 1e-13 of each
+field's largest value, not 0: a numba with Intel's SVML computes exp and pow of a
+vectorised loop's lanes with other last bits than its scalar remainder, and where a body
+sits in the occupied range decides which cells take which.
 """
 
 from pathlib import Path
@@ -23,6 +26,7 @@ from graflow.schemas import parse_scene
 from graflow.solver import run
 
 REPO = Path(__file__).resolve().parents[2]
+TOL = 1e-13  # of each field's largest value (module notes; measured 0)
 
 MEDIA = {
     "fluid": ("fluid_layer", {"fluid": {"manning_n": 0.03}}),
@@ -59,7 +63,8 @@ def _assert_sum_of_parts(both, first, second):
         a, b = np.nan_to_num(first.fields[name]), np.nan_to_num(second.fields[name])
         # the bodies' supports are disjoint: sum the extensive fields, merge the others
         parts = np.maximum(a, b) if name.endswith("_fraction") else a + b
-        assert np.array_equal(np.nan_to_num(values), parts), name
+        scale = max(np.abs(parts).max(), 1e-300)
+        assert np.abs(np.nan_to_num(values) - parts).max() <= TOL * scale, name
 
 
 @pytest.mark.parametrize("medium", sorted(MEDIA))
