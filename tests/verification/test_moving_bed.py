@@ -18,13 +18,14 @@ Tolerances and where they come from (relative L1 of the thickness, or of each ph
 equivalent thickness, at each output time; measured 2026-12-25):
 * one medium (4 m periodic, a 0.1 m box on [1, 1.5] m, U_b = 0.5 m/s, t = 0.25, 0.5 s,
   N = 160 … 1280): Coulomb (δ = 20°) 1.34e-2, 6.84e-3, 3.47e-3, 1.78e-3 at t = 0.5 s; μ(I)
-  1.43e-2 … 1.88e-3; water with Manning n = 0.03 1.28e-2 … 1.66e-3: fitted orders 0.96–0.99.
+  1.43e-2 … 1.88e-3; water with Manning n = 0.03 1.28e-2 … 1.66e-3: fitted orders 0.95–1.04.
   The test asks for a monotone fall and a fitted order of 0.85 at each time;
-* Coulomb grains that have stopped (t = 4 s) move with the bed to round-off: measured
-  |u − U_b| ≤ 1e-15 m/s where h > h_min (asked: 1e-12);
+* Coulomb grains that have stopped (t = 4 s) move with the bed: measured |u − U_b| = 0
+  exactly in all 108 cells with h > h_min (N = 320; asked 1e-12, round-off of q/h);
 * two phases (the dense saturated column of `saturated_column_dense.yaml`, 8 cm of it on
   [0.2, 0.28] m of a 0.8 m periodic flume, U_b = 0.2 m/s, t = 0.5, 1 s, N = 80 … 640):
-  grains 2.73e-2, 1.23e-2, 5.76e-3, 2.67e-3 at t = 1 s (fitted order 1.12; asked 0.9);
+  grains 2.73e-2, 1.23e-2, 5.76e-3, 2.67e-3 at t = 1 s (fitted orders 0.93 at t = 0.5 s,
+  1.12 at 1 s; asked 0.85, as on one medium);
   fluid 9.4e-3, 5.5e-3, 4.6e-3, 2.3e-3, slower (at t = 0.5 s 6.2e-3 … 2.4e-3): what
   differs are the films of free water ahead of both fronts, 0.1–0.3 mm, whose fronts the
   scheme resolves at low order and moves at ±U_b across the grid in the moving run only.
