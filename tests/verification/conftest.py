@@ -1,10 +1,15 @@
 """Scene builders shared by the verification tests."""
 
 import copy
+import json
+from pathlib import Path
 
 import pytest
+import yaml
 
 from graflow.schemas import parse_scene
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _merge(base: dict, extra: dict) -> dict:
@@ -41,6 +46,28 @@ def grain_scene(cells, thickness, end_time, rheology, velocity=None, **sections)
         "numerics": {"end_time": end_time},
     }
     return parse_scene(_merge(base, sections))
+
+
+def saturated_column(origin, length, cells, start, end, height=0.06, phi_s0=0.6,
+                     end_time=0.5, times=2, boundaries=("wall", "wall"), **numerics):
+    """The saturated column of ``experiments/scenes/saturated_column_dense.yaml`` (2.5 mm
+    grains, the closures of Table 2, every default written out) as a scene mapping on another
+    domain: a box of mixture of ``height`` on [start, end] with solid fraction ``phi_s0``, no
+    gauges, output at ``times`` equal steps up to ``end_time`` (and 0), ``numerics`` added."""
+    d = yaml.safe_load((REPO / "experiments" / "scenes" / "saturated_column_dense.yaml")
+                       .read_text())
+    d.pop("gauges")
+    d = json.loads(parse_scene(d).to_json())
+    d["domain"].update(origin=origin, length=length, cells=cells, left=boundaries[0],
+                       right=boundaries[1])
+    mixture = d["initial"]["mixture_layer"]
+    mixture["thickness"] = {"background": 0.0, "shapes": [
+        {"kind": "box", "start": start, "end": end, "value": height}]}
+    mixture["solid_volume_fraction"] = {"background": phi_s0}
+    d["numerics"].update(end_time=end_time, output_interval=None,
+                         output_times=[end_time * k / times for k in range(times + 1)],
+                         **numerics)
+    return d
 
 
 # numerics.flux options of the single-medium kernels: every single-medium verification test

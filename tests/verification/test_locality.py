@@ -16,16 +16,14 @@ vectorised loop's lanes with other last bits than its scalar remainder, and wher
 sits in the occupied range decides which cells take which.
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-import yaml
 
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
-REPO = Path(__file__).resolve().parents[2]
+from .conftest import saturated_column
+
 TOL = 1e-13  # of each field's largest value (module notes; measured 0)
 
 MEDIA = {
@@ -46,13 +44,9 @@ def _one_medium(medium, starts):
 
 
 def _two_phase(starts):
-    d = yaml.safe_load((REPO / "experiments" / "scenes" / "saturated_column_dense.yaml")
-                       .read_text())
-    d.pop("gauges")
-    d["domain"] = {"origin": 0.0, "length": 0.8, "cells": 400, "left": "wall", "right": "wall"}
-    d["initial"]["mixture_layer"]["thickness"] = {"background": 0.0, "shapes": [
-        {"kind": "box", "start": a, "end": a + 0.04, "value": 0.06} for a in starts]}
-    d["numerics"] = {"end_time": 0.3, "output_times": [0.0, 0.15, 0.3]}
+    d = saturated_column(0.0, 0.8, 400, starts[0], starts[0] + 0.04, end_time=0.3)
+    d["initial"]["mixture_layer"]["thickness"]["shapes"] = [
+        {"kind": "box", "start": a, "end": a + 0.04, "value": 0.06} for a in starts]
     return parse_scene(d)
 
 

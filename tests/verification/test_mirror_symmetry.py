@@ -19,16 +19,14 @@ which a dilating mixture amplifies, docs/two-phase.md Section 6; the stiff sourc
 iterations end on bits that depend on the order of operations); the test allows 1e-11.
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-import yaml
 
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
-REPO = Path(__file__).resolve().parents[2]
+from .conftest import saturated_column
+
 TOL = 1e-11
 
 MEDIA = {
@@ -85,16 +83,8 @@ def test_one_medium_stays_mirror_symmetric(medium, valley, report):
 @pytest.mark.parametrize("valley", [False, True], ids=["level", "valley"])
 @pytest.mark.parametrize("phi_s0", [0.6, 0.55], ids=["dense", "loose"])
 def test_two_phases_stay_mirror_symmetric(phi_s0, valley, report):
-    d = yaml.safe_load((REPO / "experiments" / "scenes" / "saturated_column_dense.yaml")
-                       .read_text())
-    d.pop("gauges")
-    d["domain"] = {"origin": -0.35, "length": 0.7, "cells": 200, "left": "wall",
-                   "right": "wall"}
+    d = saturated_column(-0.35, 0.7, 200, -0.04, 0.04, phi_s0=phi_s0)
     d["bed"] = _bed(0.35, valley)
-    d["initial"]["mixture_layer"]["thickness"] = {"background": 0.0, "shapes": [
-        {"kind": "box", "start": -0.04, "end": 0.04, "value": 0.06}]}
-    d["initial"]["mixture_layer"]["solid_volume_fraction"] = {"background": phi_s0}
-    d["numerics"] = {"end_time": 0.5, "output_times": [0.0, 0.25, 0.5]}
     r = run(parse_scene(d))
     assert r.status == "completed"
     defects = _asymmetry(r)

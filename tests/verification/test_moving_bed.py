@@ -35,18 +35,14 @@ equivalent thickness, at each output time; measured 2026-12-25):
   4.9e-3), the dry threshold's error (docs/numerics.md, "The dry threshold").
 """
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-import yaml
 
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
+from .conftest import saturated_column
 from .exact import observed_orders
-
-REPO = Path(__file__).resolve().parents[2]
 
 MIN_ORDER_ONE_MEDIUM = 0.85
 MIN_ORDER_TWO_PHASE_GRAINS = 0.85
@@ -75,18 +71,11 @@ def _one_medium(law, cells, bed_velocity, end_time=0.5):
 
 
 def _two_phase(cells, bed_velocity, end_time=1.0):
-    d = yaml.safe_load((REPO / "experiments" / "scenes" / "saturated_column_dense.yaml")
-                       .read_text())
-    d.pop("gauges")
-    d["domain"] = {"origin": 0.0, "length": 0.8, "cells": cells, "left": "periodic",
-                   "right": "periodic"}
+    d = saturated_column(0.0, 0.8, cells, 0.2, 0.28, end_time=end_time,
+                         boundaries=("periodic", "periodic"), h_min=1e-6)  # module notes
     d["bed"]["velocity"] = bed_velocity
     mixture = d["initial"]["mixture_layer"]
-    mixture["thickness"] = {"background": 0.0, "shapes": [
-        {"kind": "box", "start": 0.2, "end": 0.28, "value": 0.06}]}
     mixture["grain_velocity"] = mixture["fluid_velocity"] = {"background": bed_velocity}
-    d["numerics"] = {"end_time": end_time, "output_times": [0.0, end_time / 2, end_time],
-                     "h_min": 1e-6}  # see the module notes
     return parse_scene(d)
 
 

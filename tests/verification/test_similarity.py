@@ -33,16 +33,15 @@ each on an axisymmetric level domain, released as a disc (the hoop terms: measur
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
-REPO = Path(__file__).resolve().parents[2]
+from .conftest import saturated_column
+
 LAM = 4.0
 ROOT = math.sqrt(LAM)
 TOL_ONE, TOL_TWO = 1e-13, 1e-10
@@ -74,21 +73,13 @@ def _one_medium(kind, gravity=1.0, length=1.0, cells=200):
 
 
 def _two_phase(phi_s0, gravity=1.0, length=1.0, cells=140):
-    d = yaml.safe_load((REPO / "experiments" / "scenes" / "saturated_column_dense.yaml")
-                       .read_text())
-    d.pop("gauges")
-    d = json.loads(parse_scene(d).to_json())  # every default written out, to be scaled
-    d["domain"].update(cells=cells, length=0.28 * length)
-    d["initial"]["mixture_layer"]["thickness"] = {"background": 0.0, "shapes": [
-        {"kind": "box", "start": 0.0, "end": 0.04 * length, "value": 0.06 * length}]}
-    d["initial"]["mixture_layer"]["solid_volume_fraction"] = {"background": phi_s0}
+    d = saturated_column(0.0, 0.28 * length, cells, 0.0, 0.04 * length, height=0.06 * length,
+                         phi_s0=phi_s0, end_time=0.5 * math.sqrt(length / gravity),
+                         gravity=9.81 * gravity, h_min=1e-4 * length)
     d["grains"]["diameter"] *= length
     d["grains"]["rheology"]["length_scale"] *= length
     d["fluid"]["viscosity"] *= length ** 1.5 * math.sqrt(gravity)
     d["fluid"]["manning_n"] *= length ** (1 / 6) / math.sqrt(gravity)
-    end = 0.5 * math.sqrt(length / gravity)
-    d["numerics"].update(end_time=end, output_times=[0.0, end / 2, end], output_interval=None,
-                         gravity=9.81 * gravity, h_min=d["numerics"]["h_min"] * length)
     return parse_scene(d)
 
 
