@@ -200,14 +200,18 @@ class Scene(SchemaModel):
         return float(total.max(initial=0.0))
 
     def _dry_threshold_warnings(self) -> list[str]:
-        """``numerics.h_min`` above :data:`H_MIN_SHARE_WARNED` of the deepest initial flow.
+        """``numerics.h_min`` above :data:`H_MIN_SHARE_WARNED` of the deepest initial flow (and
+        a scene that holds no material at all).
         Layers thinner than h_min are dry for the scheme, so the thin margins of a flow lag:
         in Thacker's sloshing bowl the relative L1 error after one period is about h_min over
         the depth (measured: 2.0e-2 at 2 %, 1.0e-2 at 1 %, 1.1e-3 at 0.1 %; the scheme's own
         error at N = 800 is 8.8e-5; docs/numerics.md, "The dry threshold")."""
         deepest = self.deepest_initial_flow()
         h_min = self.numerics.h_min
-        if deepest <= 0.0 or h_min <= H_MIN_SHARE_WARNED * deepest:
+        if deepest <= 0.0:
+            return ["every initial layer is 0 m thick at every cell centre: the run holds no "
+                    "material and nothing will move (give initial.*.thickness a value > 0)"]
+        if h_min <= H_MIN_SHARE_WARNED * deepest:
             return []
         return [f"numerics.h_min = {h_min:g} m is {100.0 * h_min / deepest:.3g} % of the deepest "
                 f"initial flow ({deepest:.3g} m): layers thinner than h_min count as dry, and the "

@@ -215,12 +215,20 @@ def test_h_min_above_one_percent_of_the_depth_is_warned_with_field_value_and_adv
     (0.01, 1e-4, False),       # exactly 1 %: the bound itself is not warned
     (0.01, 1.0001e-4, True),   # just above it
     (0.005, 5e-6, False),      # what the warning suggests
-    (0.0, 1e-4, False),        # a scene that starts dry has no depth to compare with
+    (0.0, 1e-4, False),        # a scene without material has no depth to compare with
 ])
 def test_dry_threshold_warning_bound(depth, h_min, warned):
     scene = _fluid_scene(depth, h_min)
     assert scene.deepest_initial_flow() == pytest.approx(depth, rel=1e-12)
     assert any("numerics.h_min" in w for w in scene.input_warnings()) is warned
+
+
+def test_a_scene_without_material_is_warned():
+    warnings = _fluid_scene(0.0).input_warnings()
+    assert warnings == ["every initial layer is 0 m thick at every cell centre: the run holds "
+                        "no material and nothing will move (give initial.*.thickness a value "
+                        "> 0)"], warnings
+    assert _fluid_scene(0.001, 1e-6).input_warnings() == []
 
 
 def test_deepest_initial_flow_sums_the_layers():
