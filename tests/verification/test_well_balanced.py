@@ -21,6 +21,8 @@ from graflow.schemas import parse_scene
 from graflow.schemas.numerics import AUTO_SCHEME
 from graflow.solver import run
 
+from .conftest import saturated_column
+
 STEPS = 10_000
 # the scenes run at the default scheme ('auto': the single-medium Courant number and θ)
 COURANT = AUTO_SCHEME["single_medium"]["courant"]
@@ -159,6 +161,48 @@ def test_two_phase_lake_at_rest_over_a_varying_bed(bed):
     r = run(parse_scene(data))
     assert r.paths == ("two_phase",)
     assert np.abs(r.fields["fluid_layer_velocity"]).max() < TOL
+
+
+def _submerged_heap(cells, shape, end_time=0.05):
+    """A saturated mixture (φ^s 0.6, the dense column's closures) at rest under a lake whose
+    free surface is level at 5 cm: a triangular heap 3 cm high with 8° flanks (below its
+    friction angle, atan μ1 = 17.7°; kinks at the crest and the toes) or a smooth bump on a
+    5 mm mixture bed, level bed, walls; the mixture's largest speed at ``end_time``."""
+    length = 0.7
+    x = (np.arange(cells) + 0.5) * length / cells
+    if shape == "triangle":
+        hm = np.clip(0.03 - np.abs(x - 0.35) * np.tan(np.radians(8.0)), 0.0, None)
+    else:
+        hm = 0.005 + 0.02 * np.exp(-((x - 0.35) / 0.08) ** 2)
+    d = saturated_column(0.0, length, cells, 0.3, 0.4, end_time=end_time, times=1)
+    d["initial"]["mixture_layer"]["thickness"] = _table(x, hm)
+    d["initial"]["fluid_layer"] = {"thickness": _table(x, np.clip(0.05 - hm, 0.0, None))}
+    r = run(parse_scene(d))
+    assert r.status == "completed"
+    return max(float(np.nanmax(np.abs(values[-1]))) for name, values in r.fields.items()
+               if name.endswith("_velocity"))
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "issue 11, item 5: a lake at rest over a resting mixture is not balanced exactly; it "
+    "moves where the mixture's profile has a kink (1.4e-3 m/s at N = 200 after 0.05 s), "
+    "and the fluid pair's diffusion taken on the stack's top instead of its own thickness "
+    "does not change that (tried); docs/two-phase.md Section 7"))
+def test_lake_at_rest_over_a_resting_mixture_heap():
+    assert _submerged_heap(200, "triangle") < TOL
+
+
+@pytest.mark.parametrize(("shape", "min_order"), [("triangle", 0.9), ("bump", 1.7)])
+def test_lake_over_a_resting_mixture_tends_to_rest_with_the_grid(shape, min_order, report):
+    # what holds today (the xfail above): the spurious speeds are a truncation error, first
+    # order at the kinks of the triangular heap (measured 3.4e-3, 1.4e-3, 6.3e-4 m/s at
+    # N = 100, 200, 400: orders 1.26, 1.17), second order over the smooth bump (1.5e-3,
+    # 3.8e-4, 8.7e-5: 2.01, 2.13)
+    speeds = [_submerged_heap(n, shape) for n in (100, 200, 400)]
+    orders = [float(np.log2(a / b)) for a, b in zip(speeds, speeds[1:])]
+    report(f"submerged_{shape}_max_u", [float(f"{v:.2g}") for v in speeds])
+    report(f"submerged_{shape}_orders", [round(o, 2) for o in orders])
+    assert min(orders) >= min_order, (speeds, orders)
 
 
 def test_water_released_on_a_slope_drains_without_negative_thickness(flux):
