@@ -116,15 +116,19 @@ def _defect(base, scaled, length_factor, velocity_factor):
     return out
 
 
+def _similarity(build, geometry):
+    """``{"gravity": defects, "length": defects}`` of the scene ``build(gravity=, length=)``
+    on ``geometry``, each scaled run against the unscaled one (:func:`_defect`)."""
+    shape = GEOMETRIES[geometry]
+    base = run(shape(build()))
+    return {"gravity": _defect(base, run(shape(build(gravity=LAM))), 1.0, ROOT),
+            "length": _defect(base, run(shape(build(length=LAM))), LAM, ROOT)}
+
+
 @pytest.mark.parametrize("geometry", sorted(GEOMETRIES))
 @pytest.mark.parametrize("kind", ["manning", "coulomb", "mu_i"])
 def test_one_medium_is_similar_under_gravity_and_length(kind, geometry, report):
-    shape = GEOMETRIES[geometry]
-    base = run(shape(_one_medium(kind)))
-    for label, scaled, length, speed in (
-            ("gravity", run(shape(_one_medium(kind, gravity=LAM))), 1.0, ROOT),
-            ("length", run(shape(_one_medium(kind, length=LAM))), LAM, ROOT)):
-        defects = _defect(base, scaled, length, speed)
+    for label, defects in _similarity(lambda **f: _one_medium(kind, **f), geometry).items():
         report(f"similarity_{kind}_{geometry}_{label}", float(f"{max(defects.values()):.2g}"))
         assert max(defects.values()) <= TOL_ONE, (label, defects)
 
@@ -132,12 +136,7 @@ def test_one_medium_is_similar_under_gravity_and_length(kind, geometry, report):
 @pytest.mark.parametrize("geometry", sorted(GEOMETRIES))
 @pytest.mark.parametrize("phi_s0", [0.6, 0.55], ids=["dense", "loose"])
 def test_two_phases_are_similar_under_gravity_and_length(phi_s0, geometry, report):
-    shape = GEOMETRIES[geometry]
-    base = run(shape(_two_phase(phi_s0)))
-    for label, scaled, length, speed in (
-            ("gravity", run(shape(_two_phase(phi_s0, gravity=LAM))), 1.0, ROOT),
-            ("length", run(shape(_two_phase(phi_s0, length=LAM))), LAM, ROOT)):
-        defects = _defect(base, scaled, length, speed)
+    for label, defects in _similarity(lambda **f: _two_phase(phi_s0, **f), geometry).items():
         assert {"mixture_layer_thickness", "basal_excess_pore_pressure"} <= set(defects)
         report(f"similarity_two_phase_{phi_s0}_{geometry}_{label}",
                float(f"{max(defects.values()):.2g}"))
