@@ -10,7 +10,8 @@ empty cells outside the occupied range (`stepper.occupied_range`,
 empty gap in the middle, and every per-cell branch (regime switches, films, the batch solves
 of the two-phase friction) must give the same bits wherever the cell sits. A range or batch
 index that slipped would change or lose cells of one body. Measured: 0 difference in every
-field (water with Manning, Coulomb grains, the dense saturated column). Asked: 1e-13 of each
+field (water with Manning and Coulomb grains with each face flux, the dense saturated
+column). Asked: 1e-13 of each
 field's largest value, not 0: a numba with Intel's SVML computes exp and pow of a
 vectorised loop's lanes with other last bits than its scalar remainder, and where a body
 sits in the occupied range decides which cells take which.
@@ -33,14 +34,14 @@ MEDIA = {
 }
 
 
-def _one_medium(medium, starts):
+def _one_medium(medium, starts, flux):
     layer, media = MEDIA[medium]
     return parse_scene({
         "domain": {"origin": 0.0, "length": 4.0, "cells": 400, "left": "wall", "right": "wall"},
         **media,
         "initial": {layer: {"thickness": {"background": 0.0, "shapes": [
             {"kind": "box", "start": a, "end": a + 0.4, "value": 0.1} for a in starts]}}},
-        "numerics": {"end_time": 0.4, "output_times": [0.0, 0.2, 0.4]}})
+        "numerics": {"end_time": 0.4, "output_times": [0.0, 0.2, 0.4], "flux": flux}})
 
 
 def _two_phase(starts):
@@ -62,9 +63,10 @@ def _assert_sum_of_parts(both, first, second):
 
 
 @pytest.mark.parametrize("medium", sorted(MEDIA))
-def test_two_releases_of_one_medium_evolve_as_each_alone(medium):
-    _assert_sum_of_parts(run(_one_medium(medium, [1.0, 2.6])),
-                         run(_one_medium(medium, [1.0])), run(_one_medium(medium, [2.6])))
+def test_two_releases_of_one_medium_evolve_as_each_alone(medium, flux):
+    _assert_sum_of_parts(run(_one_medium(medium, [1.0, 2.6], flux)),
+                         run(_one_medium(medium, [1.0], flux)),
+                         run(_one_medium(medium, [2.6], flux)))
 
 
 def test_two_saturated_columns_evolve_as_each_alone():

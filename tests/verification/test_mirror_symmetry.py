@@ -9,12 +9,13 @@ a source evaluated at the wrong face) breaks it at the size of the scheme's erro
 round-off.
 
 Set-up: a 0.1 m box on [−0.3, 0.3] m of water with Manning n = 0.03, of Coulomb grains
-(δ = 20°), of μ(I) grains, 200 cells of [−1, 1] m, t = 0.6 s; the dense and the loose
+(δ = 20°), of μ(I) grains, 200 cells of [−1, 1] m, t = 0.6 s, with each face flux; the dense and the loose
 saturated columns of `saturated_column_dense.yaml` (φ^s0 0.6, 0.55), 8 cm wide, 200 cells of
 [−0.35, 0.35] m, t = 0.5 s; each on a level bed and in a valley whose inclination goes
 linearly from −10° to 10° (a table bed); checked halfway and at the end. Tolerance: the
 largest |f(x) ∓ f(−x)| of each thickness and velocity over the field's largest |f|, measured 0 … 5.2e-15 on one medium
-(0 on the level bed) and 9.9e-14 … 8.4e-13 on two phases (round-off of a few hundred steps,
+with the central-upwind flux and 0 … 2.0e-14 with the low-dissipation one (0 on the level
+bed with both), and 9.9e-14 … 8.4e-13 on two phases (round-off of a few hundred steps,
 which a dilating mixture amplifies, docs/two-phase.md Section 6; the stiff sources' Newton
 iterations end on bits that depend on the order of operations); the test allows 1e-11.
 """
@@ -63,7 +64,7 @@ def _asymmetry(result):
 
 @pytest.mark.parametrize("valley", [False, True], ids=["level", "valley"])
 @pytest.mark.parametrize("medium", sorted(MEDIA))
-def test_one_medium_stays_mirror_symmetric(medium, valley, report):
+def test_one_medium_stays_mirror_symmetric(medium, valley, flux, report):
     layer, media = MEDIA[medium]
     r = run(parse_scene({
         "domain": {"origin": -1.0, "length": 2.0, "cells": 200, "left": "wall",
@@ -71,11 +72,11 @@ def test_one_medium_stays_mirror_symmetric(medium, valley, report):
         "bed": _bed(1.0, valley), **media,
         "initial": {layer: {"thickness": {"background": 0.0, "shapes": [
             {"kind": "box", "start": -0.3, "end": 0.3, "value": 0.1}]}}},
-        "numerics": {"end_time": 0.6, "output_times": [0.0, 0.3, 0.6]}}))
+        "numerics": {"end_time": 0.6, "output_times": [0.0, 0.3, 0.6], "flux": flux}}))
     assert r.status == "completed"
     defects = _asymmetry(r)
     assert set(defects) == {f"{layer}_thickness", f"{layer}_velocity"}
-    report(f"mirror_defect_{medium}_{'valley' if valley else 'level'}",
+    report(f"mirror_defect_{medium}_{'valley' if valley else 'level'}_{flux}",
            float(f"{max(defects.values()):.2g}"))
     assert max(defects.values()) <= TOL, defects
 
