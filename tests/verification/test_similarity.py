@@ -25,7 +25,7 @@ on one medium and 1e-10 on two phases. A hard-coded 3 mm floor in the shear thic
 the length scaling.
 
 Scenes: a 0.1 m box released on a table bed from 25° to 5° with an outflow (one medium:
-water with Manning, Coulomb and μ(I) grains; 200 cells, t = 0.6 s); the dense and loose
+water with Manning, Coulomb and μ(I) grains, each face flux; 200 cells, t = 0.6 s); the dense and loose
 saturated columns of `saturated_column_dense.yaml` (140 cells of 0.28 m, t = 0.5 s); and
 each on an axisymmetric level domain, released as a disc (the hoop terms: measured 0 …
 3.3e-15 on one medium, 7.5e-14 … 1.1e-12 on two phases).
@@ -33,6 +33,7 @@ each on an axisymmetric level domain, released as a disc (the hoop terms: measur
 
 import json
 import math
+from functools import partial
 
 import numpy as np
 import pytest
@@ -47,7 +48,7 @@ ROOT = math.sqrt(LAM)
 TOL_ONE, TOL_TWO = 1e-13, 1e-10
 
 
-def _one_medium(kind, gravity=1.0, length=1.0, cells=200):
+def _one_medium(kind, gravity=1.0, length=1.0, cells=200, flux="central_upwind"):
     """The slope release at factors ``gravity`` (on g) and ``length`` (on lengths)."""
     n_factor = length ** (1 / 6) / math.sqrt(gravity)
     d = 1e-3 * length
@@ -69,7 +70,7 @@ def _one_medium(kind, gravity=1.0, length=1.0, cells=200):
             {"kind": "box", "start": -0.9 * length, "end": -0.5 * length,
              "value": 0.1 * length}]}}},
         "numerics": {"end_time": end, "output_times": [0.0, end / 2, end],
-                     "gravity": 9.81 * gravity, "h_min": 1e-4 * length}})
+                     "gravity": 9.81 * gravity, "h_min": 1e-4 * length, "flux": flux}})
 
 
 def _two_phase(phi_s0, gravity=1.0, length=1.0, cells=140):
@@ -127,16 +128,17 @@ def _similarity(build, geometry):
 
 @pytest.mark.parametrize("geometry", sorted(GEOMETRIES))
 @pytest.mark.parametrize("kind", ["manning", "coulomb", "mu_i"])
-def test_one_medium_is_similar_under_gravity_and_length(kind, geometry, report):
-    for label, defects in _similarity(lambda **f: _one_medium(kind, **f), geometry).items():
-        report(f"similarity_{kind}_{geometry}_{label}", float(f"{max(defects.values()):.2g}"))
+def test_one_medium_is_similar_under_gravity_and_length(kind, geometry, flux, report):
+    for label, defects in _similarity(partial(_one_medium, kind, flux=flux), geometry).items():
+        report(f"similarity_{kind}_{geometry}_{flux}_{label}",
+               float(f"{max(defects.values()):.2g}"))
         assert max(defects.values()) <= TOL_ONE, (label, defects)
 
 
 @pytest.mark.parametrize("geometry", sorted(GEOMETRIES))
 @pytest.mark.parametrize("phi_s0", [0.6, 0.55], ids=["dense", "loose"])
 def test_two_phases_are_similar_under_gravity_and_length(phi_s0, geometry, report):
-    for label, defects in _similarity(lambda **f: _two_phase(phi_s0, **f), geometry).items():
+    for label, defects in _similarity(partial(_two_phase, phi_s0), geometry).items():
         assert {"mixture_layer_thickness", "basal_excess_pore_pressure"} <= set(defects)
         report(f"similarity_two_phase_{phi_s0}_{geometry}_{label}",
                float(f"{max(defects.values()):.2g}"))
