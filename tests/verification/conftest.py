@@ -48,6 +48,17 @@ def grain_scene(cells, thickness, end_time, rheology, velocity=None, **sections)
     return parse_scene(_merge(base, sections))
 
 
+#: the single-medium materials of the invariance tests: law → (layer, scene sections): water
+#: with Manning n = 0.03, Coulomb grains (δ = 20°), μ(I) grains (the chute example's μ1, μ2)
+ONE_MEDIUM = {
+    "manning": ("fluid_layer", {"fluid": {"manning_n": 0.03}}),
+    "coulomb": ("grain_layer", {"grains": {"diameter": 1e-3, "rheology": {
+        "kind": "coulomb", "friction_angle": 20.0}}}),
+    "mu_i": ("grain_layer", {"grains": {"diameter": 1e-3, "rheology": {
+        "kind": "mu_i", "mu1": 0.381863, "mu2": 0.643468}}}),
+}
+
+
 def saturated_column(origin, length, cells, start, end, height=0.06, phi_s0=0.6,
                      end_time=0.5, times=2, boundaries=("wall", "wall"), **numerics):
     """The saturated column of ``experiments/scenes/saturated_column_dense.yaml`` (2.5 mm

@@ -23,15 +23,11 @@ import pytest
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
-from .conftest import saturated_column
+from .conftest import ONE_MEDIUM, saturated_column
 
 TOL = 1e-13  # of each field's largest value (module notes; measured 0)
 
-MEDIA = {
-    "fluid": ("fluid_layer", {"fluid": {"manning_n": 0.03}}),
-    "coulomb": ("grain_layer", {"grains": {"diameter": 1e-3, "rheology": {
-        "kind": "coulomb", "friction_angle": 20.0}}}),
-}
+MEDIA = {law: ONE_MEDIUM[law] for law in ("manning", "coulomb")}
 
 
 def _one_medium(medium, starts, flux):

@@ -26,17 +26,11 @@ import pytest
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
-from .conftest import saturated_column
+from .conftest import ONE_MEDIUM, saturated_column
 
 TOL = 1e-11
 
-MEDIA = {
-    "fluid": ("fluid_layer", {"fluid": {"manning_n": 0.03}}),
-    "coulomb": ("grain_layer", {"grains": {"diameter": 1e-3, "rheology": {
-        "kind": "coulomb", "friction_angle": 20.0}}}),
-    "mu_i": ("grain_layer", {"grains": {"diameter": 1e-3, "rheology": {
-        "kind": "mu_i", "mu1": 0.381863, "mu2": 0.643468}}}),
-}
+MEDIA = ONE_MEDIUM
 
 
 def _bed(half_length, valley):

@@ -41,31 +41,22 @@ import pytest
 from graflow.schemas import parse_scene
 from graflow.solver import run
 
-from .conftest import saturated_column
+from .conftest import ONE_MEDIUM, saturated_column
 from .exact import observed_orders
 
 MIN_ORDER_ONE_MEDIUM = 0.85
 MIN_ORDER_TWO_PHASE_GRAINS = 0.85
 REST_TOL = 1e-12  # m/s: stopped grains ride the bed to round-off
 
-LAWS = {
-    "coulomb": {"grains": {"diameter": 1e-3, "rheology": {"kind": "coulomb",
-                                                          "friction_angle": 20.0}}},
-    "mu_i": {"grains": {"diameter": 1e-3, "rheology": {"kind": "mu_i", "mu1": 0.381863,
-                                                       "mu2": 0.643468}}},
-    "manning": {"fluid": {"manning_n": 0.03}},
-}
-
-
 def _one_medium(law, cells, bed_velocity, end_time=0.5):
-    layer = "fluid_layer" if law == "manning" else "grain_layer"
+    layer, media = ONE_MEDIUM[law]
     box = {"background": 0.0, "shapes": [{"kind": "box", "start": 1.0, "end": 1.5,
                                           "value": 0.1}]}
     return parse_scene({
         "domain": {"origin": 0.0, "length": 4.0, "cells": cells, "left": "periodic",
                    "right": "periodic"},
         "bed": {"kind": "constant", "inclination": 0.0, "velocity": bed_velocity},
-        **LAWS[law],
+        **media,
         "initial": {layer: {"thickness": box, "velocity": {"background": bed_velocity}}},
         "numerics": {"end_time": end_time, "output_times": [0.0, end_time / 2, end_time]}})
 
@@ -116,9 +107,9 @@ def _ladder(build, resolutions, bed_velocity, length, profiles):
     return {name: np.array([e[name] for e in errors]) for name in errors[0]}  # [N, time]
 
 
-@pytest.mark.parametrize("law", sorted(LAWS))
+@pytest.mark.parametrize("law", sorted(ONE_MEDIUM))
 def test_one_medium_on_a_moving_bed_is_the_still_run_translated(law, report):
-    layer = "fluid_layer" if law == "manning" else "grain_layer"
+    layer = ONE_MEDIUM[law][0]
     resolutions = (160, 320, 640, 1280)
     errors = _ladder(lambda n, u: _one_medium(law, n, u), resolutions, 0.5, 4.0,
                      lambda r: {"h": r.fields[f"{layer}_thickness"]})["h"]
